@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(trep_r LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+# Debian's SimTKcommon is built without NDEBUG: defining it changes class layouts and crashes
+# Simbody programs, so Release keeps assertions' macro off everywhere (Eigen's are off below).
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+add_compile_options(-Wall -Wextra)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(Simbody REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Paths the programs fall back to when no flag names them (the repo's own data files).
+set(TREP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+enable_testing()
+include(GoogleTest)
+find_package(GTest REQUIRED)
+
+add_subdirectory(idl)
+add_subdirectory(components)
+add_subdirectory(model)
+add_subdirectory(trajectory)
+add_subdirectory(controller)
+add_subdirectory(plant_sim)
+add_subdirectory(deploy)
+add_subdirectory(bench)
+add_subdirectory(tests)

@@ -1,0 +1,8 @@
+# Shared by every process: configuration (no DDS) and the DDS/process plumbing.
+add_library(trep_config STATIC src/config.cpp src/paths.cpp src/log.cpp src/shutdown.cpp src/process.cpp)
+target_include_directories(trep_config PUBLIC include)
+target_compile_definitions(trep_config PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}")
+target_link_libraries(trep_config PUBLIC yaml-cpp fmt::fmt spdlog::spdlog Threads::Threads)
+
+add_library(trep_dds STATIC src/dds.cpp)
+target_link_libraries(trep_dds PUBLIC trep_config trep_idl fastrtps fastcdr)

@@ -1,0 +1,158 @@
+#pragma once
+// Fast DDS at the edge of every process: a participant built from the QoS XML profile file,
+// typed writers and readers, wait-for-match. Only adapters include this header.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <string>
+
+namespace trep::dds {
+
+// Topic names of shared/docs/interfaces.md.
+inline constexpr const char* kPlantStateTopic = "trep/plant/state";
+inline constexpr const char* kCommandTopic = "trep/controller/command";
+inline constexpr const char* kDiagnosticsTopic = "trep/controller/diagnostics";
+inline constexpr const char* kTrajectoryTopic = "trep/trajectory";
+
+// QoS profile names in deploy/qos.xml.
+inline constexpr const char* kStreamWriterProfile = "stream_writer";
+inline constexpr const char* kStreamReaderProfile = "stream_reader";
+inline constexpr const char* kLatchedWriterProfile = "latched_writer";
+inline constexpr const char* kLatchedReaderProfile = "latched_reader";
+
+struct DdsOptions {
+  int domain_id = 0;
+  std::string qos_file;  // Fast DDS XML profiles; must define participant profile "trep_participant"
+};
+
+// TREP_DOMAIN if set (validated), else `fallback`; throws std::runtime_error on a bad value.
+int domain_from_env(int fallback = 0);
+// TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
+std::string default_qos_file();
+
+// Counts matched endpoints and lets a thread wait for a number of them.
+class MatchCounter {
+ public:
+  void update(int current_count);
+  int count() const { return count_.load(); }
+  bool wait_for(int at_least, std::chrono::milliseconds timeout) const;
+
+ private:
+  std::atomic<int> count_{0};
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+};
+
+class Participant {
+ public:
+  Participant(const std::string& name, const DdsOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DataWriter* create_writer(const std::string& topic_name,
+                                                    eprosima::fastdds::dds::TypeSupport type,
+                                                    const std::string& profile,
+                                                    eprosima::fastdds::dds::DataWriterListener* listener);
+  eprosima::fastdds::dds::DataReader* create_reader(const std::string& topic_name,
+                                                    eprosima::fastdds::dds::TypeSupport type,
+                                                    const std::string& profile,
+                                                    eprosima::fastdds::dds::DataReaderListener* listener);
+  void delete_writer(eprosima::fastdds::dds::DataWriter* writer);
+  void delete_reader(eprosima::fastdds::dds::DataReader* reader);
+  eprosima::fastdds::dds::DomainParticipant* get() { return participant_; }
+
+ private:
+  eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TypeSupport& type);
+
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+template <class Msg, class PubSubType>
+class Writer : private eprosima::fastdds::dds::DataWriterListener {
+ public:
+  Writer(Participant& participant, const std::string& topic, const std::string& profile)
+      : participant_(participant),
+        writer_(participant.create_writer(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()),
+                                          profile, this)) {}
+  ~Writer() override { participant_.delete_writer(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  bool write(const Msg& sample) { return writer_->write(const_cast<Msg*>(&sample)); }
+  int matched() const { return matches_.count(); }
+  bool wait_for_readers(int at_least, std::chrono::milliseconds timeout) const {
+    return matches_.wait_for(at_least, timeout);
+  }
+  // Waits until every reliable reader acknowledged what was written.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) {
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout.count() / 1000.0)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+
+ private:
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
+    matches_.update(status.current_count);
+  }
+
+  Participant& participant_;
+  MatchCounter matches_;
+  eprosima::fastdds::dds::DataWriter* writer_;
+};
+
+// Delivers each valid sample to `on_sample` on the DDS listener thread (the lowest-latency path).
+template <class Msg, class PubSubType>
+class Reader : private eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Callback = std::function<void(const Msg&, const eprosima::fastdds::dds::SampleInfo&)>;
+
+  Reader(Participant& participant, const std::string& topic, const std::string& profile, Callback on_sample)
+      : participant_(participant), on_sample_(std::move(on_sample)) {
+    // The callback must exist before the first sample can arrive.
+    reader_ = participant.create_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), profile,
+                                        this);
+  }
+  ~Reader() override { participant_.delete_reader(reader_); }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  int matched() const { return matches_.count(); }
+  bool wait_for_writers(int at_least, std::chrono::milliseconds timeout) const {
+    return matches_.wait_for(at_least, timeout);
+  }
+
+ private:
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) on_sample_(sample_, info);
+    }
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+    matches_.update(status.current_count);
+  }
+
+  Participant& participant_;
+  Callback on_sample_;
+  Msg sample_;
+  MatchCounter matches_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace trep::dds

@@ -1,0 +1,153 @@
+#include "trep/components/config.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+namespace trep::config {
+
+Node Node::load_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(fmt::format("{}: cannot open configuration file", path));
+  try {
+    return Node(YAML::LoadFile(path), path, "");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}: line {}: invalid YAML: {}", path, e.mark.line + 1, e.msg));
+  }
+}
+
+Node Node::from_string(const std::string& text, const std::string& origin) {
+  try {
+    return Node(YAML::Load(text), origin, "");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(fmt::format("{}: line {}: invalid YAML: {}", origin, e.mark.line + 1, e.msg));
+  }
+}
+
+void Node::fail(const std::string& message) const {
+  throw ConfigError(fmt::format("{}: {}: {}", origin_, path_.empty() ? "(top level)" : path_, message));
+}
+
+Node Node::operator[](const std::string& key) const {
+  const std::string child_path = path_.empty() ? key : path_ + "." + key;
+  if (!node_.IsMap()) fail(fmt::format("expected a mapping holding '{}'", key));
+  YAML::Node child = node_[key];
+  if (!child.IsDefined() || child.IsNull())
+    throw ConfigError(fmt::format("{}: {}: missing key", origin_, child_path));
+  return Node(child, origin_, child_path);
+}
+
+Node Node::at(std::size_t index) const {
+  if (!node_.IsSequence()) fail("expected a list");
+  if (index >= node_.size()) fail(fmt::format("has {} entries, entry {} needed", node_.size(), index));
+  return Node(node_[index], origin_, fmt::format("{}[{}]", path_, index));
+}
+
+bool Node::has(const std::string& key) const {
+  if (!node_.IsMap()) return false;
+  const YAML::Node child = node_[key];
+  return child.IsDefined() && !child.IsNull();
+}
+
+std::size_t Node::size() const {
+  if (!node_.IsSequence() && !node_.IsMap()) fail("expected a list");
+  return node_.size();
+}
+
+std::vector<std::string> Node::keys() const {
+  if (!node_.IsMap()) fail("expected a mapping");
+  std::vector<std::string> out;
+  for (const auto& kv : node_) out.push_back(kv.first.as<std::string>());
+  return out;
+}
+
+void Node::expect_only(std::initializer_list<const char*> allowed) const {
+  for (const std::string& k : keys()) {
+    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; });
+    if (!known) {
+      std::string list;
+      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      throw ConfigError(fmt::format("{}: {}: unknown key (expected one of: {})", origin_,
+                                    path_.empty() ? k : path_ + "." + k, list));
+    }
+  }
+}
+
+std::string Node::scalar_text() const {
+  if (!node_.IsScalar()) fail("expected a scalar value");
+  return node_.Scalar();
+}
+
+double Node::as_double() const {
+  const std::string text = scalar_text();
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(begin, &end);
+  // YAML spells infinities and NaN its own way; reject them as well as strtod's forms.
+  const bool yaml_special = text == ".nan" || text == ".NaN" || text == ".inf" || text == "-.inf" ||
+                            text == ".Inf" || text == "-.Inf" || text == "+.inf";
+  if (end == begin || *end != '\0' || errno == ERANGE || yaml_special || !std::isfinite(value))
+    fail(fmt::format("expected a finite number, got '{}'", text));
+  return value;
+}
+
+double Node::as_positive() const {
+  const double v = as_double();
+  if (!(v > 0.0)) fail(fmt::format("must be > 0, got {}", v));
+  return v;
+}
+
+double Node::as_nonnegative() const {
+  const double v = as_double();
+  if (v < 0.0) fail(fmt::format("must be >= 0, got {}", v));
+  return v;
+}
+
+long Node::as_int() const {
+  const std::string text = scalar_text();
+  char* end = nullptr;
+  errno = 0;
+  const long value = std::strtol(text.c_str(), &end, 10);
+  if (end == text.c_str() || *end != '\0' || errno == ERANGE)
+    fail(fmt::format("expected an integer, got '{}'", text));
+  return value;
+}
+
+bool Node::as_bool() const {
+  const std::string text = scalar_text();
+  if (text == "true" || text == "True" || text == "yes" || text == "on") return true;
+  if (text == "false" || text == "False" || text == "no" || text == "off") return false;
+  fail(fmt::format("expected true or false, got '{}'", text));
+}
+
+std::string Node::as_string() const { return scalar_text(); }
+
+std::vector<double> Node::as_doubles(std::size_t expected_size) const {
+  if (!node_.IsSequence()) fail(fmt::format("expected a list of {} numbers", expected_size));
+  if (node_.size() != expected_size)
+    fail(fmt::format("expected {} numbers, got {}", expected_size, node_.size()));
+  std::vector<double> out;
+  out.reserve(expected_size);
+  for (std::size_t i = 0; i < expected_size; ++i) out.push_back(at(i).as_double());
+  return out;
+}
+
+double Node::get_double(const std::string& key, double fallback) const {
+  return has(key) ? (*this)[key].as_double() : fallback;
+}
+long Node::get_int(const std::string& key, long fallback) const {
+  return has(key) ? (*this)[key].as_int() : fallback;
+}
+bool Node::get_bool(const std::string& key, bool fallback) const {
+  return has(key) ? (*this)[key].as_bool() : fallback;
+}
+std::string Node::get_string(const std::string& key, const std::string& fallback) const {
+  return has(key) ? (*this)[key].as_string() : fallback;
+}
+
+}  // namespace trep::config

@@ -1,0 +1,135 @@
+#include "trep/components/dds.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fmt/format.h>
+#include <trepTypeObject.h>
+
+#include <cstdlib>
+#include <set>
+#include <stdexcept>
+
+#include "trep/components/paths.hpp"
+
+namespace trep::dds {
+
+using eprosima::fastdds::dds::DomainParticipantFactory;
+using eprosima::fastrtps::types::ReturnCode_t;
+namespace fdds = eprosima::fastdds::dds;
+
+int domain_from_env(int fallback) {
+  const char* text = std::getenv("TREP_DOMAIN");
+  if (text == nullptr || *text == '\0') return fallback;
+  char* end = nullptr;
+  const long value = std::strtol(text, &end, 10);
+  // Fast DDS maps domain ids to UDP ports; 0..232 is the usable range with default port rules.
+  if (*end != '\0' || value < 0 || value > 232)
+    throw std::runtime_error(fmt::format("TREP_DOMAIN: expected a domain id in 0..232, got '{}'", text));
+  return static_cast<int>(value);
+}
+
+std::string default_qos_file() {
+  const char* text = std::getenv("TREP_QOS_FILE");
+  if (text != nullptr && *text != '\0') return text;
+  return source_path("deploy/qos.xml");
+}
+
+void MatchCounter::update(int current_count) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count_ = current_count;
+  }
+  changed_.notify_all();
+}
+
+bool MatchCounter::wait_for(int at_least, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return changed_.wait_for(lock, timeout, [&] { return count_.load() >= at_least; });
+}
+
+namespace {
+
+// Profiles are loaded once per process; loading the same file twice would be refused.
+void load_profiles(const std::string& qos_file) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (loaded.count(qos_file)) return;
+  if (DomainParticipantFactory::get_instance()->load_XML_profiles_file(qos_file) != ReturnCode_t::RETCODE_OK) {
+    fdds::Log::Flush();
+    throw std::runtime_error(fmt::format("{}: cannot load the Fast DDS QoS profiles", qos_file));
+  }
+  loaded.insert(qos_file);
+  // Type information is announced only if registered before the first writer exists.
+  registertrepTypes();
+}
+
+}  // namespace
+
+Participant::Participant(const std::string& name, const DdsOptions& options) {
+  load_profiles(options.qos_file);
+  auto* factory = DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile("trep_participant", qos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(fmt::format("{}: no participant profile 'trep_participant'", options.qos_file));
+  qos.name(name);
+  participant_ = factory->create_participant(options.domain_id, qos);
+  if (participant_ == nullptr)
+    throw std::runtime_error(fmt::format("cannot create DDS participant '{}' on domain {}", name, options.domain_id));
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr)
+    throw std::runtime_error(fmt::format("cannot create publisher/subscriber for '{}'", name));
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  fdds::Log::Flush();
+}
+
+fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport& type) {
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
+      participant_->find_type(type.get_type_name()).empty())
+    throw std::runtime_error(fmt::format("cannot register type {}", type.get_type_name()));
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw std::runtime_error(fmt::format("cannot create topic {}", name));
+  topics_.emplace(name, t);
+  return t;
+}
+
+fdds::DataWriter* Participant::create_writer(const std::string& topic_name, fdds::TypeSupport type,
+                                             const std::string& profile, fdds::DataWriterListener* listener) {
+  fdds::DataWriter* w = publisher_->create_datawriter_with_profile(topic(topic_name, type), profile, listener);
+  if (w == nullptr) {
+    fdds::Log::Flush();
+    throw std::runtime_error(fmt::format("cannot create writer on {} with QoS profile '{}'", topic_name, profile));
+  }
+  return w;
+}
+
+fdds::DataReader* Participant::create_reader(const std::string& topic_name, fdds::TypeSupport type,
+                                             const std::string& profile, fdds::DataReaderListener* listener) {
+  fdds::DataReader* r = subscriber_->create_datareader_with_profile(topic(topic_name, type), profile, listener);
+  if (r == nullptr) {
+    fdds::Log::Flush();
+    throw std::runtime_error(fmt::format("cannot create reader on {} with QoS profile '{}'", topic_name, profile));
+  }
+  return r;
+}
+
+void Participant::delete_writer(fdds::DataWriter* writer) {
+  if (writer != nullptr) publisher_->delete_datawriter(writer);
+}
+
+void Participant::delete_reader(fdds::DataReader* reader) {
+  if (reader != nullptr) subscriber_->delete_datareader(reader);
+}
+
+}  // namespace trep::dds

@@ -1,0 +1,59 @@
+#include "trep/components/shutdown.hpp"
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+namespace trep {
+namespace {
+std::mutex g_mutex;
+std::condition_variable g_changed;
+std::atomic<bool> g_requested{false};
+std::atomic<int> g_signal{0};
+}  // namespace
+
+void Shutdown::install() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    std::thread([set] {
+      int sig = 0;
+      while (sigwait(&set, &sig) == 0) {
+        g_signal = sig;
+        request();
+      }
+    }).detach();
+  });
+}
+
+bool Shutdown::requested() { return g_requested.load(); }
+
+void Shutdown::request() {
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_requested = true;
+  }
+  g_changed.notify_all();
+}
+
+bool Shutdown::wait_for(std::chrono::nanoseconds timeout) {
+  std::unique_lock<std::mutex> lock(g_mutex);
+  return g_changed.wait_for(lock, timeout, [] { return g_requested.load(); });
+}
+
+void Shutdown::wait() {
+  std::unique_lock<std::mutex> lock(g_mutex);
+  g_changed.wait(lock, [] { return g_requested.load(); });
+}
+
+int Shutdown::signal_number() { return g_signal.load(); }
+
+}  // namespace trep

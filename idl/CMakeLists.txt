@@ -1,0 +1,20 @@
+# The IDL is the single source of truth: fastddsgen generates the type support at build time.
+set(TREP_IDL_FILES ${CMAKE_CURRENT_SOURCE_DIR}/trep.idl)
+set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(gen_sources
+  ${gen_dir}/trep.cxx ${gen_dir}/trepPubSubTypes.cxx ${gen_dir}/trepTypeObject.cxx)
+set(gen_headers
+  ${gen_dir}/trep.h ${gen_dir}/trepPubSubTypes.h ${gen_dir}/trepTypeObject.h)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+add_custom_command(
+  OUTPUT ${gen_sources} ${gen_headers}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
+  COMMAND ${FASTDDSGEN} -typeobject -replace -d ${gen_dir} ${TREP_IDL_FILES}
+  DEPENDS ${TREP_IDL_FILES}
+  COMMENT "fastddsgen: generating trep types"
+  VERBATIM)
+add_library(trep_idl STATIC ${gen_sources})
+target_include_directories(trep_idl PUBLIC ${gen_dir})
+target_link_libraries(trep_idl PUBLIC fastrtps fastcdr)
+target_compile_options(trep_idl PRIVATE -w)
+set_target_properties(trep_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,124 @@
+#pragma once
+// TREP-R: a 3-joint planar arm on a cart that deflects along inertial X (shared/docs/model.md).
+// Generalized coordinates z = [x_b, q1, q2, q3]; EOM paper (1):
+//   [H_b H_bm; H_bm^T H_m] [x_b''; q''] + [c_b; c_m] + diag(D_b, D_m) z' + [K_b x_b; 0] = [0; tau].
+// Everything here is a pure function on fixed-size Eigen types: no allocation, no I/O.
+#include <Eigen/Core>
+
+#include <array>
+#include <string>
+
+namespace trep::model {
+
+using Vec2 = Eigen::Vector2d;
+using Vec3 = Eigen::Vector3d;
+using Vec4 = Eigen::Vector4d;
+using RowVec3 = Eigen::RowVector3d;
+using Mat23 = Eigen::Matrix<double, 2, 3>;
+using Mat32 = Eigen::Matrix<double, 3, 2>;
+using Mat3 = Eigen::Matrix3d;
+using Mat4 = Eigen::Matrix4d;
+
+// One rigid link, folded from its bar and distal point mass.
+struct LinkParams {
+  double length_m = 0;
+  double mass_kg = 0;
+  double com_m = 0;              // CoM distance from the proximal joint along the link axis
+  double inertia_kg_m2 = 0;      // planar inertia about the CoM
+};
+
+struct Limits {
+  Vec3 tau_nm = Vec3::Zero();
+  Vec3 dq_rad_s = Vec3::Zero();
+  Vec3 q_min_rad = Vec3::Zero();
+  Vec3 q_max_rad = Vec3::Zero();
+};
+
+struct ModelParams {
+  std::array<LinkParams, 3> links;
+  double cart_mass_kg = 0;
+  double base_stiffness_n_m = 0;
+  double base_damping_n_s_m = 0;
+  Vec3 joint_friction_n_m_s = Vec3::Zero();
+  Limits limits;
+
+  double arm_mass_kg() const { return links[0].mass_kg + links[1].mass_kg + links[2].mass_kg; }
+  double total_mass_kg() const { return cart_mass_kg + arm_mass_kg(); }  // H_b
+  double reach_m() const { return links[0].length_m + links[1].length_m + links[2].length_m; }
+};
+
+// Robot state in generalized coordinates.
+struct RobotState {
+  double base_x_m = 0;
+  double base_dx_m_s = 0;
+  Vec3 q = Vec3::Zero();
+  Vec3 dq = Vec3::Zero();
+};
+
+struct CircleScenario {
+  double radius_m = 0;
+  double duration_s = 0;
+  double hold_s = 0;
+  double farthest_at_s = 0;
+  double near_singular_radius_m = 0;
+};
+
+struct TaskGains {
+  double K_v = 0;   // [1/s]
+  double K_p = 0;   // [1/s^2]
+  double b_b = 0;   // [1/(m^3 s)]
+};
+
+// Everything the model file holds.
+struct TrepModel {
+  ModelParams params;
+  RobotState initial_state;
+  CircleScenario circle;
+  TaskGains gains;
+  double control_period_s = 0;
+};
+
+// Folds a uniform bar plus a distal point mass into one rigid link (model.md formulas).
+LinkParams fold_link(double length_m, double bar_mass_kg, double end_mass_kg);
+
+// Reads and validates the model YAML; throws config::ConfigError naming the key.
+TrepModel load_model(const std::string& path);
+
+// Tip kinematics in the inertial frame W.
+struct TipKinematics {
+  Vec2 p_WE = Vec2::Zero();        // tip position (includes x_b)
+  Mat23 J = Mat23::Zero();         // d p_WE / dq
+  Vec2 Jdot_dq = Vec2::Zero();     // J' q'
+};
+
+Vec3 absolute_angles(const Vec3& q);
+Vec2 tip_position(const ModelParams& p, double base_x_m, const Vec3& q);
+Mat23 tip_jacobian(const ModelParams& p, const Vec3& q);
+void compute_tip_kinematics(const ModelParams& p, const RobotState& s, TipKinematics& out);
+// Inertial tip velocity [x_b', 0] + J q'.
+Vec2 tip_velocity(const TipKinematics& k, const RobotState& s);
+
+// Arm rows and base row of the EOM.
+struct Dynamics {
+  double H_b = 0;
+  RowVec3 H_bm = RowVec3::Zero();
+  Mat3 H_m = Mat3::Zero();
+  Vec3 c_m = Vec3::Zero();
+  double c_b = 0;
+};
+
+void compute_dynamics(const ModelParams& p, const Vec3& q, const Vec3& dq, Dynamics& out);
+// Full 4x4 mass matrix in the order [x_b, q1, q2, q3].
+Mat4 mass_matrix(const ModelParams& p, const Vec3& q);
+// System centre of mass (cart + links) in W.
+Vec2 com_position(const ModelParams& p, double base_x_m, const Vec3& q);
+// Kinetic + spring energy.
+double mechanical_energy(const ModelParams& p, const RobotState& s);
+
+// Null-space vector of J with the project sign (model.md): n_bd = J_y x J_x, so J n_bd = 0 and
+// H_bm n_bd = -det([J; H_bm]) (> 0 over the scenario).
+Vec3 null_space_direction(const Mat23& J);
+// det J_vs with J_vs = [J; H_bm] (rows J_x, J_y, H_bm).
+double det_jvs(const Mat23& J, const RowVec3& H_bm);
+
+}  // namespace trep::model

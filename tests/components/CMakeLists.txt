@@ -1,0 +1,1 @@
+trep_add_test(test_config SOURCES test_config.cpp LIBS trep_config)
