@@ -1,0 +1,7 @@
+add_library(trep_controller_lib STATIC src/pivs.cpp)
+target_include_directories(trep_controller_lib PUBLIC include)
+target_link_libraries(trep_controller_lib PUBLIC trep_model)
+
+add_executable(trep_controller src/main.cpp src/controller_node.cpp)
+target_include_directories(trep_controller PRIVATE include)
+target_link_libraries(trep_controller PRIVATE trep_controller_lib trep_trajectory_msg trep_dds)

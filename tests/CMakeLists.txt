@@ -13,3 +13,7 @@ endfunction()
 
 add_subdirectory(components)
 add_subdirectory(model)
+add_subdirectory(plant_sim)
+add_subdirectory(controller)
+add_subdirectory(trajectory)
+add_subdirectory(deploy)

@@ -1,0 +1,28 @@
+#pragma once
+// What every process's main shares: common flags and one-line errors with a non-zero exit.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+#include "trep/components/dds.hpp"
+
+namespace trep {
+
+struct CommonOptions {
+  int domain_id = -1;          // -1: TREP_DOMAIN or 0
+  std::string qos_file;        // empty: TREP_QOS_FILE or deploy/qos.xml
+  std::string model_file;      // empty: model/trep_r.yaml
+  std::string log_level;       // empty: TREP_LOG_LEVEL or info
+
+  dds::DdsOptions dds() const;
+  std::string model_path() const;
+};
+
+void add_common_options(CLI::App& app, CommonOptions& options);
+
+// Runs `body` with logging set up; any exception becomes "<name>: error: <what>" on stderr and
+// exit code 2 (configuration and start-up failures), so no program ends in a crash or a trace.
+int run_main(const std::string& name, const CommonOptions& options, const std::function<int()>& body);
+
+}  // namespace trep

@@ -1,0 +1,46 @@
+#include "trep/components/app.hpp"
+
+#include <fastdds/dds/log/Log.hpp>
+
+#include <cstdio>
+#include <exception>
+
+#include "trep/components/log.hpp"
+#include "trep/components/paths.hpp"
+
+namespace trep {
+
+dds::DdsOptions CommonOptions::dds() const {
+  dds::DdsOptions o;
+  o.domain_id = domain_id >= 0 ? domain_id : dds::domain_from_env(0);
+  o.qos_file = qos_file.empty() ? dds::default_qos_file() : qos_file;
+  return o;
+}
+
+std::string CommonOptions::model_path() const {
+  return model_file.empty() ? source_path("model/trep_r.yaml") : model_file;
+}
+
+void add_common_options(CLI::App& app, CommonOptions& options) {
+  app.add_option("--domain", options.domain_id, "DDS domain id (default: $TREP_DOMAIN or 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--qos", options.qos_file, "Fast DDS QoS XML profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--model", options.model_file, "TREP-R model YAML (default: model/trep_r.yaml)");
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error (default: $TREP_LOG_LEVEL or info)");
+}
+
+int run_main(const std::string& name, const CommonOptions& options, const std::function<int()>& body) {
+  try {
+    log::init(name, options.log_level);
+    const int code = body();
+    eprosima::fastdds::dds::Log::Flush();
+    return code;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+    eprosima::fastdds::dds::Log::Flush();
+    return 2;
+  }
+}
+
+}  // namespace trep

@@ -1,0 +1,31 @@
+#pragma once
+// The controller process: for every PlantState it evaluates the trajectory plan at the plant's
+// time, runs the law and answers with a JointCommand (same seq) and ControllerDiagnostics.
+// Inputs: trep/plant/state, trep/trajectory. Outputs: trep/controller/command, .../diagnostics.
+#include <memory>
+#include <string>
+
+#include "trep/components/dds.hpp"
+#include "trep/controller/pivs.hpp"
+#include "trep/model/model.hpp"
+
+namespace trep::controller {
+
+struct ControllerNodeOptions {
+  Law law = Law::Pivs;
+  PivsGains gains;
+};
+
+class ControllerNode {
+ public:
+  ControllerNode(const model::ModelParams& params, const ControllerNodeOptions& options, const dds::DdsOptions& dds);
+  ~ControllerNode();
+  // Serves until shutdown is requested; returns the exit code.
+  int run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace trep::controller

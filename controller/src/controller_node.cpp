@@ -1,0 +1,120 @@
+#include "trep/controller/controller_node.hpp"
+
+#include <spdlog/spdlog.h>
+#include <trepPubSubTypes.h>
+
+#include <mutex>
+#include <optional>
+
+#include "trep/components/convert.hpp"
+#include "trep/components/shutdown.hpp"
+#include "trep/trajectory/plan_message.hpp"
+
+namespace trep::controller {
+
+struct ControllerNode::Impl {
+  Impl(const model::ModelParams& p, const ControllerNodeOptions& o, const dds::DdsOptions& d)
+      : params(p),
+        options(o),
+        participant("trep_controller", d),
+        command_writer(participant, dds::kCommandTopic, dds::kStreamWriterProfile),
+        diagnostics_writer(participant, dds::kDiagnosticsTopic, dds::kStreamWriterProfile),
+        plan_reader(participant, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
+                    [this](const TrajectoryPlan& msg, const auto&) { on_plan(msg); }),
+        state_reader(participant, dds::kPlantStateTopic, dds::kStreamReaderProfile,
+                     [this](const PlantState& msg, const auto&) { on_state(msg); }) {
+    diagnostics.law(law_name(options.law));
+    diagnostics.b_b(options.gains.b_b);
+  }
+
+  void on_plan(const TrajectoryPlan& msg) {
+    std::lock_guard<std::mutex> lock(mutex);
+    plan = trajectory::from_message(msg);
+    spdlog::info("trajectory plan '{}' received: {} segments, ends at {:.3f} s", plan->name, plan->segments.size(),
+                 plan->end_time_s());
+    if (pending_state) {
+      answer(*pending_state);
+      pending_state.reset();
+    }
+  }
+
+  void on_state(const PlantState& msg) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!plan) {
+      // The plant waits for this answer; it is sent as soon as the plan arrives.
+      pending_state = msg;
+      return;
+    }
+    answer(msg);
+  }
+
+  void answer(const PlantState& msg) {
+    const model::RobotState state = convert::to_robot_state(msg);
+    const trajectory::Reference r = trajectory::evaluate(*plan, msg.stamp_s());
+    TaskReference ref{r.x_d, r.v_d, r.a_d};
+    pivs_torque(params, options.gains, state, msg.base_ddx_m_s2(), ref, torque, law_diag);
+    if (law_diag.nonfinite_guard) ++guard_count;
+
+    command.seq(msg.seq());
+    command.stamp_s(msg.stamp_s());
+    command.mode(COMMAND_TORQUE);
+    command.tau(convert::to_array(torque.tau));
+    command.dq_ref({0.0, 0.0, 0.0});
+    command_writer.write(command);
+
+    diagnostics.seq(msg.seq());
+    diagnostics.stamp_s(msg.stamp_s());
+    diagnostics.x_d(convert::to_array(ref.x_d));
+    diagnostics.v_d(convert::to_array(ref.v_d));
+    diagnostics.a_d(convert::to_array(ref.a_d));
+    diagnostics.x(convert::to_array(law_diag.x));
+    diagnostics.tip_error(convert::to_array(law_diag.tip_error));
+    diagnostics.det_jjt(law_diag.det_jjt);
+    diagnostics.det_jvs(law_diag.det_jvs);
+    diagnostics.null_space_dir(convert::to_array(law_diag.null_space_dir));
+    diagnostics.added_damping_kg_s(law_diag.added_damping_kg_s);
+    diagnostics.qdd_ref(convert::to_array(torque.qdd_ref));
+    diagnostics.torque_saturated(law_diag.torque_saturated);
+    diagnostics.rate_saturated(false);
+    diagnostics.nonfinite_guard(law_diag.nonfinite_guard);
+    diagnostics.damping_nonpositive(law_diag.damping_nonpositive);
+    diagnostics.guard_count(guard_count);
+    diagnostics_writer.write(diagnostics);
+    ++answered;
+  }
+
+  const model::ModelParams params;
+  const ControllerNodeOptions options;
+  std::mutex mutex;
+  std::optional<trajectory::Plan> plan;
+  std::optional<PlantState> pending_state;
+  TorqueCommand torque;
+  LawDiagnostics law_diag;
+  JointCommand command;
+  ControllerDiagnostics diagnostics;
+  std::uint64_t guard_count = 0;
+  std::uint64_t answered = 0;
+  // Declaration order = construction order: writers exist before readers can call back.
+  dds::Participant participant;
+  dds::Writer<JointCommand, JointCommandPubSubType> command_writer;
+  dds::Writer<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_writer;
+  dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plan_reader;
+  dds::Reader<PlantState, PlantStatePubSubType> state_reader;
+};
+
+ControllerNode::ControllerNode(const model::ModelParams& params, const ControllerNodeOptions& options,
+                               const dds::DdsOptions& dds)
+    : impl_(std::make_unique<Impl>(params, options, dds)) {}
+
+ControllerNode::~ControllerNode() = default;
+
+int ControllerNode::run() {
+  spdlog::info("law {} (b_b = {}), K_v = {}, K_p = {}: waiting for plant states", law_name(impl_->options.law),
+               impl_->options.gains.b_b, impl_->options.gains.K_v, impl_->options.gains.K_p);
+  Shutdown::wait();
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  spdlog::info("stopping: answered {} states, {} guard activations", impl_->answered, impl_->guard_count);
+  return 0;
+}
+
+}  // namespace trep::controller

@@ -1,0 +1,39 @@
+#pragma once
+// Launches the process graph (trajectory, controller, plant) for each configured run, waits until
+// every participant has matched before the plant starts, supervises the processes (one dying
+// stops the graph with its name and a non-zero exit), records state/command/diagnostics through
+// its own DDS participant and writes the per-law metrics.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "trep/deploy/metrics.hpp"
+
+namespace trep::deploy {
+
+struct RunSpec {
+  std::string law;
+};
+
+struct LaunchConfig {
+  std::string model_file;
+  std::string qos_file;
+  int domain_id = 0;
+  std::string clock = "lockstep";
+  std::string plant = "sim";
+  std::string output_dir;
+  double start_timeout_s = 30;
+  double run_timeout_s = 600;
+  std::optional<double> radius_m;
+  std::string plan_file;
+  std::vector<RunSpec> runs;
+  std::string bin_dir;      // where the process executables live (build tree)
+};
+
+// Reads and validates a deploy YAML; relative paths resolve against `root`. Throws ConfigError.
+LaunchConfig load_launch_config(const std::string& path, const std::string& root);
+
+// Runs every configured run; returns the process exit code (0 all good).
+int launch(const LaunchConfig& config);
+
+}  // namespace trep::deploy

@@ -1,0 +1,15 @@
+# The reference scenario (shared/docs/model.md) through the whole process graph, once per law.
+# Paths are relative to the repository root. Every key is optional except runs.
+model: model/trep_r.yaml
+qos: deploy/qos.xml
+domain_id: 0                 # TREP_DOMAIN or --domain override it
+clock: lockstep              # lockstep (deterministic) or realtime
+plant: sim                   # sim: trep_plant_sim
+output_dir: out/scenario
+start_timeout_s: 30          # all participants must match within this
+run_timeout_s: 600           # a run taking longer is stopped and reported
+trajectory:
+  radius_m: 0.07             # the model's circle; 0.0715 is the near-singular variant
+runs:
+  - law: pivs                # b_b from the model
+  - law: pinv                # b_b = 0: plain pseudoinverse control

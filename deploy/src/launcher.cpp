@@ -1,0 +1,231 @@
+#include "trep/deploy/launcher.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <trepPubSubTypes.h>
+
+#include <csignal>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "trep/components/dds.hpp"
+#include "trep/components/process.hpp"
+#include "trep/components/shutdown.hpp"
+#include "trep/model/model.hpp"
+
+namespace trep::deploy {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+class RunInterrupted : public std::runtime_error {
+ public:
+  RunInterrupted() : std::runtime_error("interrupted") {}
+};
+
+// The launcher's own view of the graph: it records every state, command and diagnostics sample.
+class Monitor {
+ public:
+  explicit Monitor(const dds::DdsOptions& options)
+      : participant_("trep_launch_monitor", options),
+        states_(participant_, dds::kPlantStateTopic, dds::kStreamReaderProfile,
+                [this](const PlantState& m, const auto&) { store(state_by_seq_, m.seq(), m); }),
+        commands_(participant_, dds::kCommandTopic, dds::kStreamReaderProfile,
+                  [this](const JointCommand& m, const auto&) { store(command_by_seq_, m.seq(), m); }),
+        diagnostics_(participant_, dds::kDiagnosticsTopic, dds::kStreamReaderProfile,
+                     [this](const ControllerDiagnostics& m, const auto&) { store(diag_by_seq_, m.seq(), m); }),
+        plans_(participant_, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
+               [](const TrajectoryPlan&, const auto&) {}) {}
+
+  bool graph_matched() const {
+    return commands_.matched() >= 1 && diagnostics_.matched() >= 1 && plans_.matched() >= 1;
+  }
+  // Readers of trep/plant/state besides the controller and trajectory.
+  static constexpr int kStateReaders = 1;
+
+  bool complete(std::uint64_t steps) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return state_by_seq_.size() >= steps && command_by_seq_.size() >= steps && diag_by_seq_.size() >= steps;
+  }
+
+  std::vector<RunSample> samples(std::uint64_t steps) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (duplicates_ > 0) throw std::runtime_error(fmt::format("{} samples arrived more than once", duplicates_));
+    std::vector<RunSample> out;
+    out.reserve(steps);
+    for (std::uint64_t k = 0; k < steps; ++k) {
+      const auto s = state_by_seq_.find(k);
+      const auto c = command_by_seq_.find(k);
+      const auto d = diag_by_seq_.find(k);
+      if (s == state_by_seq_.end() || c == command_by_seq_.end() || d == diag_by_seq_.end())
+        throw std::runtime_error(fmt::format("samples of period {} are missing (state {}, command {}, diagnostics {})",
+                                             k, s != state_by_seq_.end(), c != command_by_seq_.end(),
+                                             d != diag_by_seq_.end()));
+      RunSample r;
+      r.t_s = s->second.stamp_s();
+      r.base_x_m = s->second.base_x_m();
+      r.tip_error_m = std::hypot(d->second.tip_error()[0], d->second.tip_error()[1]);
+      r.det_jjt = d->second.det_jjt();
+      r.tau_nm = c->second.tau();
+      r.qdd_rad_s2 = d->second.qdd_ref();
+      out.push_back(r);
+    }
+    return out;
+  }
+
+  std::string progress() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return fmt::format("{} states, {} commands, {} diagnostics", state_by_seq_.size(), command_by_seq_.size(),
+                       diag_by_seq_.size());
+  }
+
+ private:
+  template <class Msg>
+  void store(std::map<std::uint64_t, Msg>& by_seq, std::uint64_t seq, const Msg& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!by_seq.emplace(seq, m).second) ++duplicates_;
+  }
+
+  mutable std::mutex mutex_;
+  std::map<std::uint64_t, PlantState> state_by_seq_;
+  std::map<std::uint64_t, JointCommand> command_by_seq_;
+  std::map<std::uint64_t, ControllerDiagnostics> diag_by_seq_;
+  std::size_t duplicates_ = 0;
+  dds::Participant participant_;
+  dds::Reader<PlantState, PlantStatePubSubType> states_;
+  dds::Reader<JointCommand, JointCommandPubSubType> commands_;
+  dds::Reader<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_;
+  dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plans_;
+};
+
+class Graph {
+ public:
+  void start(const std::string& name, const std::vector<std::string>& argv, const ChildProcess::Env& env) {
+    spdlog::debug("starting {}: {}", name, fmt::join(argv, " "));
+    children_.push_back(std::make_unique<ChildProcess>(name, argv, env));
+  }
+  // Throws naming the first process that ended, unless it is `allowed_to_finish` with exit 0.
+  bool check(const std::string& allowed_to_finish = "") {
+    for (auto& child : children_) {
+      if (const auto status = child->poll()) {
+        if (child->name() == allowed_to_finish && *status == 0) return true;
+        throw std::runtime_error(
+            fmt::format("process '{}' ended unexpectedly ({})", child->name(), ChildProcess::describe(*status)));
+      }
+    }
+    return false;
+  }
+  // Stops the rest in reverse start order; returns the names of those that did not exit cleanly.
+  std::vector<std::string> stop_all() {
+    std::vector<std::string> unclean;
+    for (auto it = children_.rbegin(); it != children_.rend(); ++it) {
+      const int status = (*it)->stop(3000ms);
+      if (status != 0 && status != 128 + SIGTERM) unclean.push_back((*it)->name() + " (" + ChildProcess::describe(status) + ")");
+    }
+    children_.clear();
+    return unclean;
+  }
+  ~Graph() { stop_all(); }
+
+ private:
+  std::vector<std::unique_ptr<ChildProcess>> children_;
+};
+
+// Waits for `done` (which supervises the graph); throws on timeout or Ctrl-C.
+template <class Done>
+void supervise(double timeout_s, const std::string& what, Done done) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  while (!done()) {
+    if (Shutdown::wait_for(10ms)) throw RunInterrupted();
+    if (Clock::now() > deadline) throw std::runtime_error(fmt::format("timed out after {} s waiting for {}", timeout_s, what));
+  }
+}
+
+RunMetrics run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run) {
+  dds::DdsOptions dds_options{config.domain_id, config.qos_file};
+  Monitor monitor(dds_options);
+  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}};
+  const std::vector<std::string> common = {"--model", config.model_file, "--qos", config.qos_file,
+                                           "--domain", std::to_string(config.domain_id)};
+  auto command = [&](const std::string& exe, std::vector<std::string> extra) {
+    std::vector<std::string> argv = {config.bin_dir + "/" + exe};
+    argv.insert(argv.end(), common.begin(), common.end());
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
+  };
+
+  Graph graph;
+  std::vector<std::string> trajectory_args;
+  if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
+  if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
+  graph.start("trajectory", command("trajectory/trep_trajectory", trajectory_args), env);
+  graph.start("controller", command("controller/trep_controller", {"--law", run.law}), env);
+  supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
+    graph.check();
+    return monitor.graph_matched();
+  });
+
+  // Controller, trajectory and this monitor read the state.
+  const int state_readers = 2 + Monitor::kStateReaders;
+  graph.start("plant_sim",
+              command("plant_sim/trep_plant_sim", {"--clock", config.clock, "--expect-readers",
+                                                   std::to_string(state_readers), "--start-timeout",
+                                                   fmt::format("{}", config.start_timeout_s)}),
+              env);
+  const auto t0 = Clock::now();
+  supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check("plant_sim"); });
+  const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  const auto steps =
+      static_cast<std::uint64_t>(std::llround((model.circle.duration_s + model.circle.hold_s) / model.control_period_s));
+  supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(steps); });
+  const std::vector<std::string> unclean = graph.stop_all();
+  if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
+  spdlog::info("{}: {} periods in {:.2f} s wall", run.law, steps, wall_s);
+  return compute_metrics(monitor.samples(steps), model.circle.duration_s);
+}
+
+void print_summary(const std::string& law, const RunMetrics& m) {
+  std::printf(
+      "%-6s max|x_b| %.3f mm | hold RMS x_b %.4f mm (max %.4f mm) | max tip error %.3f mm | final %.4f mm | "
+      "min det(JJ^T) %.3e m^4 at %.3f s | max|tau| [%.2f %.2f %.2f] N m\n",
+      law.c_str(), m.max_abs_base_x_m * 1e3, m.hold_rms_base_x_m * 1e3, m.hold_max_abs_base_x_m * 1e3,
+      m.max_tip_error_m * 1e3, m.final_tip_error_m * 1e3, m.min_det_jjt, m.t_min_det_jjt_s, m.max_abs_tau_nm[0],
+      m.max_abs_tau_nm[1], m.max_abs_tau_nm[2]);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int launch(const LaunchConfig& config) {
+  const model::TrepModel model = model::load_model(config.model_file);
+  std::filesystem::create_directories(config.output_dir);
+  std::vector<std::pair<std::string, RunMetrics>> results;
+  for (const RunSpec& run : config.runs) {
+    spdlog::info("run '{}': domain {}, clock {}", run.law, config.domain_id, config.clock);
+    try {
+      results.emplace_back(run.law, run_once(config, model, run));
+    } catch (const RunInterrupted&) {
+      spdlog::warn("interrupted: the graph was stopped");
+      return 130;
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("run '{}': {}", run.law, e.what()));
+    }
+    print_summary(run.law, results.back().second);
+  }
+  const std::string path = (std::filesystem::path(config.output_dir) / "metrics.json").string();
+  std::ofstream out(path);
+  out << metrics_json(results);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  std::printf("metrics written to %s\n", path.c_str());
+  return 0;
+}
+
+}  // namespace trep::deploy

@@ -1,0 +1,54 @@
+// trep_launch: starts the whole graph from one deploy config (see launcher.hpp).
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "trep/components/app.hpp"
+#include "trep/components/paths.hpp"
+#include "trep/components/shutdown.hpp"
+#include "trep/controller/pivs.hpp"
+#include "trep/deploy/launcher.hpp"
+
+int main(int argc, char** argv) {
+  trep::Shutdown::install();
+  CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
+  std::string config_file = trep::source_path("deploy/scenario.yaml");
+  std::string bin_dir, output_dir, law, clock, log_level;
+  int domain = -1;
+  double radius = 0;
+  app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
+  app.add_option("--bin-dir", bin_dir, "build tree holding the process executables (default: this program's)");
+  app.add_option("--out", output_dir, "output folder (overrides output_dir)");
+  app.add_option("--law", law, "run only this law (overrides runs)");
+  app.add_option("--clock", clock, "lockstep or realtime (overrides clock)");
+  app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")->check(CLI::PositiveNumber);
+  app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  CLI11_PARSE(app, argc, argv);
+  trep::CommonOptions common;
+  common.log_level = log_level;
+  return trep::run_main("trep_launch", common, [&] {
+    // Relative paths in the config resolve against the repository root.
+    trep::deploy::LaunchConfig config =
+        trep::deploy::load_launch_config(config_file, trep::source_path(""));
+    if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().parent_path().string();
+    config.bin_dir = bin_dir;
+    if (!output_dir.empty()) config.output_dir = std::filesystem::absolute(output_dir).string();
+    if (!law.empty()) {
+      trep::controller::parse_law(law);
+      config.runs = {trep::deploy::RunSpec{law}};
+    }
+    if (!clock.empty()) {
+      if (clock != "lockstep" && clock != "realtime")
+        throw std::invalid_argument("--clock: expected lockstep or realtime, got '" + clock + "'");
+      config.clock = clock;
+    }
+    if (radius > 0) config.radius_m = radius;
+    if (domain >= 0) {
+      config.domain_id = domain;
+    } else if (std::getenv("TREP_DOMAIN") != nullptr) {
+      config.domain_id = trep::dds::domain_from_env(config.domain_id);
+    }
+    return trep::deploy::launch(config);
+  });
+}

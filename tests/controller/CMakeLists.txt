@@ -1,0 +1,1 @@
+trep_add_test(test_pivs SOURCES test_pivs.cpp LIBS trep_controller_lib trep_trajectory_lib)

@@ -1,0 +1,1 @@
+trep_add_test(test_simbody_plant SOURCES test_simbody_plant.cpp LIBS trep_plant_sim_lib trep_model)

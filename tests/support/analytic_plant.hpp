@@ -1,0 +1,65 @@
+#pragma once
+// A second, independent plant for controller tests without DDS or Simbody: the analytic EOM of
+// the model library integrated with RK4, torque held over each control period.
+#include <Eigen/Cholesky>
+
+#include "trep/model/model.hpp"
+
+namespace trep::test_support {
+
+struct AnalyticPlant {
+  model::ModelParams params;
+  bool joint_friction = true;
+  model::RobotState state;
+  model::Vec3 tau_held = model::Vec3::Zero();
+
+  // z'' = M^-1 ([0; tau] - c - D z' - [K_b x_b; 0]).
+  model::Vec4 acceleration(const model::RobotState& s) const {
+    model::Dynamics d;
+    model::compute_dynamics(params, s.q, s.dq, d);
+    model::Vec4 rhs;
+    rhs[0] = -d.c_b - params.base_damping_n_s_m * s.base_dx_m_s - params.base_stiffness_n_m * s.base_x_m;
+    rhs.tail<3>() = tau_held - d.c_m;
+    if (joint_friction) rhs.tail<3>() -= params.joint_friction_n_m_s.cwiseProduct(s.dq);
+    return model::mass_matrix(params, s.q).llt().solve(rhs);
+  }
+  double base_acceleration() const { return acceleration(state)[0]; }
+
+  void step(const model::Vec3& tau, double dt, int substeps = 10) {
+    tau_held = tau;
+    const double h = dt / substeps;
+    for (int i = 0; i < substeps; ++i) {
+      auto deriv = [&](const model::RobotState& s, model::RobotState& ds) {
+        const model::Vec4 a = acceleration(s);
+        ds.base_x_m = s.base_dx_m_s;
+        ds.q = s.dq;
+        ds.base_dx_m_s = a[0];
+        ds.dq = a.tail<3>();
+      };
+      auto add = [](const model::RobotState& s, const model::RobotState& ds, double f) {
+        model::RobotState r;
+        r.base_x_m = s.base_x_m + f * ds.base_x_m;
+        r.base_dx_m_s = s.base_dx_m_s + f * ds.base_dx_m_s;
+        r.q = s.q + f * ds.q;
+        r.dq = s.dq + f * ds.dq;
+        return r;
+      };
+      model::RobotState k1, k2, k3, k4;
+      deriv(state, k1);
+      deriv(add(state, k1, h / 2), k2);
+      deriv(add(state, k2, h / 2), k3);
+      deriv(add(state, k3, h), k4);
+      state.base_x_m += h / 6 * (k1.base_x_m + 2 * k2.base_x_m + 2 * k3.base_x_m + k4.base_x_m);
+      state.base_dx_m_s += h / 6 * (k1.base_dx_m_s + 2 * k2.base_dx_m_s + 2 * k3.base_dx_m_s + k4.base_dx_m_s);
+      state.q += h / 6 * (k1.q + 2 * k2.q + 2 * k3.q + k4.q);
+      state.dq += h / 6 * (k1.dq + 2 * k2.dq + 2 * k3.dq + k4.dq);
+    }
+  }
+};
+
+// Base energy: spring plus the system's kinetic energy of X motion at the base rate.
+inline double base_energy(const model::ModelParams& p, const model::RobotState& s) {
+  return 0.5 * p.base_stiffness_n_m * s.base_x_m * s.base_x_m + 0.5 * p.total_mass_kg() * s.base_dx_m_s * s.base_dx_m_s;
+}
+
+}  // namespace trep::test_support

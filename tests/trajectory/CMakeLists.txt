@@ -1,0 +1,1 @@
+trep_add_test(test_trajectory SOURCES test_trajectory.cpp LIBS trep_trajectory_msg)

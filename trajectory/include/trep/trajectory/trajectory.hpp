@@ -1,0 +1,71 @@
+#pragma once
+// Tip reference paths in the inertial frame: quintic point-to-point lines, quintic arcs and holds.
+// Evaluation is a pure function of (plan, t): the controller evaluates at the plant's time, so
+// the reference is the same whatever the timing of the processes.
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+#include "trep/model/model.hpp"
+
+namespace trep::trajectory {
+
+using model::Vec2;
+
+enum class SegmentKind { Hold, Line, Arc };
+
+struct Segment {
+  SegmentKind kind = SegmentKind::Hold;
+  double t_start_s = 0;
+  double duration_s = 0;
+  Vec2 start = Vec2::Zero();
+  Vec2 end = Vec2::Zero();       // Line: target; Arc and Hold: where the segment ends
+  Vec2 centre = Vec2::Zero();    // Arc
+  double radius_m = 0;           // Arc
+  double phi_start_rad = 0;      // Arc: angle of start about centre
+  double sweep_rad = 0;          // Arc: signed, + counter-clockwise
+};
+
+struct Plan {
+  std::string name;
+  std::vector<Segment> segments;  // contiguous in time, each starting where the previous ended
+  double end_time_s() const;
+};
+
+struct Reference {
+  Vec2 x_d = Vec2::Zero();
+  Vec2 v_d = Vec2::Zero();
+  Vec2 a_d = Vec2::Zero();
+};
+
+// Quintic time law s(tau), tau in [0,1]: zero rate and acceleration at both ends.
+struct QuinticLaw {
+  double s, ds, dds;  // per unit tau
+};
+QuinticLaw quintic(double tau);
+
+// Reference at time t; before the plan: its start, after it: its final point at rest. No allocation.
+Reference evaluate(const Plan& plan, double t_s);
+
+// Builders (append at the end of the plan, starting where it ends).
+void append_line(Plan& plan, const Vec2& target, double duration_s);
+void append_arc(Plan& plan, const Vec2& centre, double sweep_rad, double duration_s);
+void append_hold(Plan& plan, double duration_s);
+Plan start_at(const std::string& name, const Vec2& start, double t_start_s = 0.0);
+
+// model.md's centre rule: the direction (from the start) of the circle's centre such that the path
+// point farthest from `pivot` is reached at `farthest_at_s` of a full counter-clockwise quintic
+// circle of `duration_s`. Throws std::runtime_error if no such direction exists.
+double centre_direction_for_farthest_at(const Vec2& start, const Vec2& pivot, double radius_m, double duration_s,
+                                        double farthest_at_s);
+
+// The scenario: one counter-clockwise circle from `start` by the centre rule, then a hold.
+Plan circle_scenario(const Vec2& start, const model::CircleScenario& circle, double radius_m);
+
+// A plan from YAML: {name, segments: [{line: {to: [x, y], duration_s}}, {arc: {centre: [x, y] |
+// centre_offset: [dx, dy], sweep_deg, duration_s}}, {hold: {duration_s}}]}, starting at `start`.
+// Throws config::ConfigError naming the key.
+Plan load_plan(const std::string& path, const Vec2& start);
+
+}  // namespace trep::trajectory

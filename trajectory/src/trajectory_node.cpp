@@ -1,0 +1,55 @@
+#include "trep/trajectory/trajectory_node.hpp"
+
+#include <spdlog/spdlog.h>
+#include <trepPubSubTypes.h>
+
+#include <mutex>
+
+#include "trep/components/convert.hpp"
+#include "trep/components/shutdown.hpp"
+#include "trep/trajectory/plan_message.hpp"
+#include "trep/trajectory/trajectory.hpp"
+
+namespace trep::trajectory {
+
+int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptions& options,
+                        const dds::DdsOptions& dds_options) {
+  auto build = [&](const model::Vec2& start) {
+    return options.plan_file.empty()
+               ? circle_scenario(start, model.circle, options.radius_m.value_or(model.circle.radius_m))
+               : load_plan(options.plan_file, start);
+  };
+  // Validate a YAML plan before joining the graph, so a bad file fails at start-up.
+  if (!options.plan_file.empty()) build(model::Vec2::Zero());
+
+  dds::Participant participant("trep_trajectory", dds_options);
+  dds::Writer<TrajectoryPlan, TrajectoryPlanPubSubType> writer(participant, dds::kTrajectoryTopic,
+                                                               dds::kLatchedWriterProfile);
+  std::mutex mutex;
+  bool published = false;
+  auto publish = [&](const model::Vec2& start) {
+    const Plan plan = build(start);
+    writer.write(to_message(plan, 1));
+    published = true;
+    spdlog::info("published plan '{}' from tip [{:.5f}, {:.5f}] m: {} segments, {:.3f} s", plan.name, start.x(),
+                 start.y(), plan.segments.size(), plan.end_time_s());
+  };
+
+  if (options.start_from_model) {
+    publish(model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q));
+    Shutdown::wait();
+    return 0;
+  }
+  dds::Reader<PlantState, PlantStatePubSubType> state_reader(
+      participant, dds::kPlantStateTopic, dds::kStreamReaderProfile, [&](const PlantState& msg, const auto&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (published) return;
+        const model::RobotState s = convert::to_robot_state(msg);
+        publish(model::tip_position(model.params, s.base_x_m, s.q));
+      });
+  spdlog::info("waiting for the first plant state to anchor the plan at the tip");
+  Shutdown::wait();
+  return 0;
+}
+
+}  // namespace trep::trajectory
