@@ -16,7 +16,7 @@
 namespace trep {
 
 ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& argv, const Env& env,
-                           const std::string& stdout_file)
+                           const std::string& stdout_file, const std::string& stderr_file)
     : name_(std::move(name)) {
   if (argv.empty()) throw std::runtime_error(fmt::format("{}: empty command line", name_));
   if (access(argv[0].c_str(), X_OK) != 0)
@@ -35,13 +35,16 @@ ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& arg
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);
     for (const auto& [key, value] : env) setenv(key.c_str(), value.c_str(), 1);
-    if (!stdout_file.empty()) {
-      const int fd = open(stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    auto redirect = [](const std::string& file, int target) {
+      if (file.empty()) return;
+      const int fd = open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (fd >= 0) {
-        dup2(fd, STDOUT_FILENO);
+        dup2(fd, target);
         close(fd);
       }
-    }
+    };
+    redirect(stdout_file, STDOUT_FILENO);
+    redirect(stderr_file, STDERR_FILENO);
     execv(args[0], args.data());
     std::fprintf(stderr, "%s: exec %s failed: %s\n", name_.c_str(), args[0], std::strerror(errno));
     _exit(127);

@@ -94,7 +94,7 @@ int run_plant_node(const model::TrepModel& model, const PlantNodeOptions& option
   const auto wall_start = Clock::now();
   const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
   for (; k < steps && !Shutdown::requested(); ++k) {
-    const auto tick = wall_start + k * period;
+    const Clock::time_point tick = wall_start + static_cast<Clock::rep>(k) * period;
     if (options.clock == ClockMode::Realtime) std::this_thread::sleep_until(tick);
     msg.seq(k);
     msg.stamp_s(plant.time_s());
@@ -105,9 +105,10 @@ int run_plant_node(const model::TrepModel& model, const PlantNodeOptions& option
     msg.late_commands(late);
     if (!state_writer.write(msg)) throw std::runtime_error(fmt::format("cannot write state {}", k));
 
-    const auto deadline = options.clock == ClockMode::Lockstep
-                              ? Clock::now() + std::chrono::milliseconds(std::llround(options.command_timeout_s * 1000))
-                              : tick + std::chrono::duration_cast<Clock::duration>(period * options.deadline_fraction);
+    const Clock::time_point deadline =
+        options.clock == ClockMode::Lockstep
+            ? Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.command_timeout_s))
+            : tick + std::chrono::duration_cast<Clock::duration>(period * options.deadline_fraction);
     const bool on_time = mailbox.wait_for_seq(k, deadline, cmd);
     if (Shutdown::requested()) break;
     if (on_time) {

@@ -1,0 +1,110 @@
+// Multi-process tests: the real launcher starts the real trajectory, controller and Simbody
+// plant processes on a private DDS domain and runs the paper's scenario in lockstep.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "../support/programs.hpp"
+
+using namespace trep::test_support;
+using nlohmann::json;
+
+namespace {
+
+// One domain per test so parallel tests never cross-talk.
+constexpr int kDomainDeterminism = 71;
+
+struct ScenarioRun {
+  ProgramResult result;
+  std::string metrics_text;
+};
+
+ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra = {}) {
+  TempDir out;
+  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
+                                   "--bin-dir", TREP_BINARY_DIR, "--out", out.path(),
+                                   "--domain", std::to_string(domain)};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  ScenarioRun run;
+  run.result = run_program(argv, {}, std::chrono::seconds(300));
+  run.metrics_text = read_file(out.file("metrics.json"));
+  return run;
+}
+
+}  // namespace
+
+TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
+  const ScenarioRun first = run_scenario(kDomainDeterminism);
+  ASSERT_EQ(first.result.status, 0) << first.result.err;
+  EXPECT_TRUE(processes_on_domain(kDomainDeterminism).empty()) << "processes left running";
+  const ScenarioRun second = run_scenario(kDomainDeterminism);
+  ASSERT_EQ(second.result.status, 0) << second.result.err;
+  EXPECT_TRUE(processes_on_domain(kDomainDeterminism).empty()) << "processes left running";
+  EXPECT_EQ(first.metrics_text, second.metrics_text) << "lockstep runs must be deterministic";
+
+  const json metrics = json::parse(first.metrics_text);
+  const json& pivs = metrics.at("pivs");
+  const json& pinv = metrics.at("pinv");
+  // PIVS suppresses the hold-phase vibration: at most 1/3 of plain pseudoinverse control's.
+  EXPECT_LE(pivs.at("hold_rms_base_x_m").get<double>(), pinv.at("hold_rms_base_x_m").get<double>() / 3.0);
+  for (const json* law : {&pivs, &pinv}) {
+    // model.md: the near-singular pass at 1.2-1.3 s, det(J J^T) of order 1e-4 m^4, never zero.
+    EXPECT_GE(law->at("t_min_det_jjt_s").get<double>(), 1.2);
+    EXPECT_LE(law->at("t_min_det_jjt_s").get<double>(), 1.3);
+    EXPECT_GT(law->at("min_det_jjt").get<double>(), 3e-5);
+    EXPECT_LT(law->at("min_det_jjt").get<double>(), 5e-4);
+    // Tip error below about 1 mm in the circle (uncompensated friction).
+    EXPECT_LT(law->at("max_tip_error_m").get<double>(), 1.5e-3);
+    EXPECT_GT(law->at("max_tip_error_m").get<double>(), 1e-4);
+    for (int j = 0; j < 3; ++j) EXPECT_LT(law->at("max_abs_tau_nm")[j].get<double>(), 3.0);
+  }
+  // Base displacement in the circle: about 2 mm with PIVS, about 4 mm without.
+  EXPECT_GT(pivs.at("max_abs_base_x_m").get<double>(), 1e-3);
+  EXPECT_LT(pivs.at("max_abs_base_x_m").get<double>(), 3e-3);
+  EXPECT_GT(pinv.at("max_abs_base_x_m").get<double>(), 2e-3);
+  EXPECT_LT(pinv.at("max_abs_base_x_m").get<double>(), 8e-3);
+  // Hold: PIVS leaves a few hundredths of a mm and the micrometre-level tip error; b_b = 0 rings with mm.
+  EXPECT_LT(pivs.at("hold_rms_base_x_m").get<double>(), 1e-4);
+  EXPECT_GT(pinv.at("hold_max_abs_base_x_m").get<double>(), 5e-4);
+  EXPECT_LT(pivs.at("final_tip_error_m").get<double>(), 2e-5);
+  EXPECT_GT(pinv.at("final_tip_error_m").get<double>(), pivs.at("final_tip_error_m").get<double>());
+}
+
+namespace {
+constexpr int kDomainSupervision = 72;
+
+std::string process_name(pid_t pid) {
+  std::string name = read_file("/proc/" + std::to_string(pid) + "/comm");
+  while (!name.empty() && name.back() == '\n') name.pop_back();
+  return name;
+}
+}  // namespace
+
+TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
+  TempDir out;
+  trep::ChildProcess launcher("trep_launch",
+                              {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"), "--bin-dir",
+                               TREP_BINARY_DIR, "--out", out.path(), "--domain", std::to_string(kDomainSupervision),
+                               "--clock", "realtime", "--law", "pivs"},
+                              {}, out.file("out"), out.file("err"));
+  // Wait for the controller to be up, then kill it as a crash would.
+  pid_t controller = 0;
+  for (int i = 0; i < 400 && controller == 0; ++i) {
+    for (pid_t p : processes_on_domain(kDomainSupervision))
+      if (process_name(p) == "trep_controller") controller = p;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  ASSERT_NE(controller, 0) << read_file(out.file("err"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(controller, SIGKILL);
+  const auto status = launcher.wait_for(std::chrono::seconds(30));
+  ASSERT_TRUE(status.has_value());
+  EXPECT_NE(*status, 0);
+  const std::string err = read_file(out.file("err"));
+  EXPECT_NE(err.find("process 'controller' ended unexpectedly (killed by signal 9"), std::string::npos) << err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_TRUE(processes_on_domain(kDomainSupervision).empty()) << "processes left running";
+}

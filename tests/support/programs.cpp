@@ -1,0 +1,77 @@
+#include "programs.hpp"
+
+#include <dirent.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace trep::test_support {
+
+TempDir::TempDir() {
+  char name[] = "/tmp/trep_test_XXXXXX";
+  if (mkdtemp(name) == nullptr) throw std::runtime_error("mkdtemp failed");
+  path_ = name;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+std::string binary(const std::string& relative) { return std::string(TREP_BINARY_DIR) + "/" + relative; }
+std::string source(const std::string& relative) { return std::string(TREP_SOURCE_DIR) + "/" + relative; }
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_file(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+ProgramResult run_program(const std::vector<std::string>& argv, const ChildProcess::Env& env,
+                          std::chrono::seconds timeout) {
+  TempDir dir;
+  ProgramResult r;
+  {
+    ChildProcess child("program", argv, env, dir.file("out"), dir.file("err"));
+    const auto status = child.wait_for(timeout);
+    r.status = status ? *status : -1;
+    if (!status) child.stop(std::chrono::milliseconds(3000));
+  }
+  r.out = read_file(dir.file("out"));
+  r.err = read_file(dir.file("err"));
+  return r;
+}
+
+std::vector<pid_t> processes_on_domain(int domain) {
+  const std::string needle = "TREP_DOMAIN=" + std::to_string(domain);
+  std::vector<pid_t> found;
+  DIR* proc = opendir("/proc");
+  if (proc == nullptr) return found;
+  while (dirent* e = readdir(proc)) {
+    const pid_t pid = static_cast<pid_t>(std::atoi(e->d_name));
+    if (pid <= 0 || pid == getpid()) continue;
+    std::ifstream in(std::string("/proc/") + e->d_name + "/environ", std::ios::binary);
+    std::string entry;
+    while (std::getline(in, entry, '\0')) {
+      if (entry == needle) {
+        // A zombie already exited: only its parent's wait is missing.
+        std::ifstream stat(std::string("/proc/") + e->d_name + "/stat");
+        std::string pid_text, comm, state;
+        stat >> pid_text >> comm >> state;
+        if (state != "Z") found.push_back(pid);
+        break;
+      }
+    }
+  }
+  closedir(proc);
+  return found;
+}
+
+}  // namespace trep::test_support

@@ -1,0 +1,43 @@
+#pragma once
+// Running the project's programs from tests: exit status and captured output, temp folders,
+// and the leftovers a test must not leave (processes of its DDS domain).
+#include <sys/types.h>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "trep/components/process.hpp"
+
+namespace trep::test_support {
+
+struct ProgramResult {
+  int status = -1;          // exit code, 128 + signal, or -1 if it had to be killed on timeout
+  std::string out;
+  std::string err;
+};
+
+// A temporary folder removed (with its contents) on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+std::string binary(const std::string& relative);  // under the build tree
+std::string source(const std::string& relative);  // under the source tree
+std::string read_file(const std::string& path);
+void write_file(const std::string& path, const std::string& text);
+
+ProgramResult run_program(const std::vector<std::string>& argv, const ChildProcess::Env& env = {},
+                          std::chrono::seconds timeout = std::chrono::seconds(120));
+
+// Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
+std::vector<pid_t> processes_on_domain(int domain);
+
+}  // namespace trep::test_support
