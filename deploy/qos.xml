@@ -28,7 +28,8 @@
     </participant>
 
     <!-- State, command, diagnostics: every sample reaches every reader (lockstep relies on it);
-         a full history blocks the writer (back-pressure) instead of dropping. -->
+         a full history blocks the writer (back-pressure) instead of dropping. Data-sharing is off:
+         the SHM transport is as fast on these machines, and its segments are cleaned per port. -->
     <data_writer profile_name="stream_writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
@@ -44,6 +45,7 @@
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
@@ -60,6 +62,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
 
@@ -71,6 +74,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="latched_reader">
@@ -80,6 +84,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
   </profiles>

@@ -44,6 +44,7 @@ TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
   ASSERT_EQ(second.result.status, 0) << second.result.err;
   EXPECT_TRUE(processes_on_domain(kDomainDeterminism).empty()) << "processes left running";
   EXPECT_EQ(first.metrics_text, second.metrics_text) << "lockstep runs must be deterministic";
+  EXPECT_TRUE(shm_files_of_domain(kDomainDeterminism).empty()) << "a clean run leaves no shared-memory ports";
 
   const json metrics = json::parse(first.metrics_text);
   const json& pivs = metrics.at("pivs");
@@ -84,6 +85,8 @@ std::string process_name(pid_t pid) {
 }  // namespace
 
 TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
+  // The killed process cannot release its shared-memory segments: the test does.
+  const DomainShmGuard shm_guard{kDomainSupervision};
   TempDir out;
   trep::ChildProcess launcher("trep_launch",
                               {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"), "--bin-dir",

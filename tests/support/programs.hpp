@@ -40,4 +40,15 @@ ProgramResult run_program(const std::vector<std::string>& argv, const ChildProce
 // Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
 std::vector<pid_t> processes_on_domain(int domain);
 
+// Fast DDS shared-memory port files of `domain` in /dev/shm (ports 7400 + 250 d ... + 249).
+std::vector<std::string> shm_files_of_domain(int domain);
+// After a process was killed: clears zombie segments (`fastdds shm clean`) and the domain's ports.
+void clean_shm_of_domain(int domain);
+
+// Cleans the domain's shared memory when the test ends, whether it passed or failed.
+struct DomainShmGuard {
+  int domain;
+  ~DomainShmGuard() { clean_shm_of_domain(domain); }
+};
+
 }  // namespace trep::test_support
