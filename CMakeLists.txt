@@ -44,3 +44,12 @@ add_subdirectory(plant_sim)
 add_subdirectory(deploy)
 add_subdirectory(bench)
 add_subdirectory(tests)
+
+# The process-graph diagram of the README (docs/graph.svg) from its source docs/graph.dot.
+find_program(DOT_PROGRAM dot)
+if(DOT_PROGRAM)
+  add_custom_target(graph_diagram
+    COMMAND ${DOT_PROGRAM} -Tsvg ${CMAKE_CURRENT_SOURCE_DIR}/docs/graph.dot -o ${CMAKE_CURRENT_SOURCE_DIR}/docs/graph.svg
+    DEPENDS docs/graph.dot
+    COMMENT "Rendering docs/graph.svg")
+endif()

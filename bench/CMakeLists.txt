@@ -1,0 +1,8 @@
+# trep_bench: latency budget of the lockstep loop (DDS round trip, plant step, law) against the
+# real graph. Prints figures; not a test.
+add_executable(trep_bench trep_bench.cpp alloc_counter.cpp)
+target_link_libraries(trep_bench PRIVATE trep_dds trep_controller_lib trep_plant_sim_lib trep_trajectory_lib)
+# Simbody headers must not see NDEBUG (see the top CMakeLists).
+target_compile_options(trep_bench PRIVATE -UNDEBUG)
+# The scenario part runs the launcher and the programs it starts.
+add_dependencies(trep_bench trep_launch trep_controller trep_trajectory trep_plant_sim)

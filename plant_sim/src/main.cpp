@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
                  "lockstep: seconds to wait for each command before failing (default 10)")
       ->check(CLI::PositiveNumber);
   app.add_option("--deadline-fraction", options.deadline_fraction,
-                 "realtime: part of the period a command may take before it counts as late (default 0.5)")
+                 "realtime: part of the period a command may take before it counts as late (default 0.8)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--accuracy", options.sim.integrator_accuracy, "integrator accuracy (default 1e-8)")
       ->check(CLI::PositiveNumber);

@@ -7,3 +7,7 @@ trep_add_test(test_scenario SOURCES test_scenario.cpp LIBS trep_test_support nlo
 add_dependencies(test_scenario ${graph_programs})
 trep_add_test(test_bad_input SOURCES test_bad_input.cpp LIBS trep_test_support LABEL integration)
 add_dependencies(test_bad_input ${graph_programs})
+add_executable(test_realtime test_realtime.cpp)
+target_link_libraries(test_realtime PRIVATE trep_test_support nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+add_dependencies(test_realtime ${graph_programs})
+gtest_discover_tests(test_realtime PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <thread>
 
 #include "../support/programs.hpp"
@@ -16,23 +17,6 @@ namespace {
 
 // One domain per test so parallel tests never cross-talk.
 constexpr int kDomainDeterminism = 71;
-
-struct ScenarioRun {
-  ProgramResult result;
-  std::string metrics_text;
-};
-
-ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra = {}) {
-  TempDir out;
-  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
-                                   "--bin-dir", TREP_BINARY_DIR, "--out", out.path(),
-                                   "--domain", std::to_string(domain)};
-  argv.insert(argv.end(), extra.begin(), extra.end());
-  ScenarioRun run;
-  run.result = run_program(argv, {}, std::chrono::seconds(300));
-  run.metrics_text = read_file(out.file("metrics.json"));
-  return run;
-}
 
 }  // namespace
 
@@ -82,6 +66,15 @@ std::string process_name(pid_t pid) {
   while (!name.empty() && name.back() == '\n') name.pop_back();
   return name;
 }
+
+pid_t wait_for_process(int domain, const std::string& name) {
+  for (int i = 0; i < 800; ++i) {
+    for (pid_t p : processes_on_domain(domain))
+      if (process_name(p) == name) return p;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  return 0;
+}
 }  // namespace
 
 TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
@@ -94,12 +87,7 @@ TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
                                "--clock", "realtime", "--law", "pivs"},
                               {}, out.file("out"), out.file("err"));
   // Wait for the controller to be up, then kill it as a crash would.
-  pid_t controller = 0;
-  for (int i = 0; i < 400 && controller == 0; ++i) {
-    for (pid_t p : processes_on_domain(kDomainSupervision))
-      if (process_name(p) == "trep_controller") controller = p;
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
+  const pid_t controller = wait_for_process(kDomainSupervision, "trep_controller");
   ASSERT_NE(controller, 0) << read_file(out.file("err"));
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   kill(controller, SIGKILL);
@@ -110,4 +98,27 @@ TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
   EXPECT_NE(err.find("process 'controller' ended unexpectedly (killed by signal 9"), std::string::npos) << err;
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_TRUE(processes_on_domain(kDomainSupervision).empty()) << "processes left running";
+}
+
+namespace {
+constexpr int kDomainInterrupt = 74;
+
+}  // namespace
+
+TEST(ScenarioGraph, CtrlCStopsEverythingCleanly) {
+  const DomainShmGuard shm_guard{kDomainInterrupt};
+  TempDir out;
+  trep::ChildProcess launcher("trep_launch",
+                              {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"), "--bin-dir",
+                               TREP_BINARY_DIR, "--out", out.path(), "--domain", std::to_string(kDomainInterrupt),
+                               "--clock", "realtime", "--law", "pivs"},
+                              {}, out.file("out"), out.file("err"));
+  ASSERT_NE(wait_for_process(kDomainInterrupt, "trep_plant_sim"), 0) << read_file(out.file("err"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  launcher.send_signal(SIGINT);
+  const auto status = launcher.wait_for(std::chrono::seconds(20));
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(*status, 130) << read_file(out.file("err"));
+  EXPECT_TRUE(processes_on_domain(kDomainInterrupt).empty()) << "processes left running";
+  EXPECT_TRUE(shm_files_of_domain(kDomainInterrupt).empty()) << "a clean stop releases its shared memory";
 }

@@ -49,6 +49,18 @@ ProgramResult run_program(const std::vector<std::string>& argv, const ChildProce
   return r;
 }
 
+ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags) {
+  TempDir out;
+  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
+                                   "--bin-dir", TREP_BINARY_DIR, "--out", out.path(),
+                                   "--domain", std::to_string(domain)};
+  argv.insert(argv.end(), extra_flags.begin(), extra_flags.end());
+  ScenarioRun run;
+  run.result = run_program(argv, {}, std::chrono::seconds(300));
+  run.metrics_text = read_file(out.file("metrics.json"));
+  return run;
+}
+
 std::vector<pid_t> processes_on_domain(int domain) {
   const std::string needle = "TREP_DOMAIN=" + std::to_string(domain);
   std::vector<pid_t> found;

@@ -37,6 +37,13 @@ void write_file(const std::string& path, const std::string& text);
 ProgramResult run_program(const std::vector<std::string>& argv, const ChildProcess::Env& env = {},
                           std::chrono::seconds timeout = std::chrono::seconds(120));
 
+// One run of the launcher with the repo's scenario config on `domain`, into a temp folder.
+struct ScenarioRun {
+  ProgramResult result;
+  std::string metrics_text;  // metrics.json, empty if none was written
+};
+ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags = {});
+
 // Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
 std::vector<pid_t> processes_on_domain(int domain);
 

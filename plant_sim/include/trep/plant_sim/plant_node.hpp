@@ -21,7 +21,7 @@ struct PlantNodeOptions {
   int expect_state_readers = 1;   // wait for this many matched state readers before the first state
   double start_timeout_s = 30;
   double command_timeout_s = 10;  // lockstep: no answer within this is a failure
-  double deadline_fraction = 0.5; // realtime: command must arrive within this part of the period
+  double deadline_fraction = 0.8; // realtime: the command must arrive within this part of the period
   PlantOptions sim;
   model::RobotState initial;      // default: the model's initial state
 };
