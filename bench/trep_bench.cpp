@@ -71,7 +71,9 @@ Stats summarize(std::vector<double> v) {
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
   // Nearest-rank percentiles.
-  auto rank = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * v.size())) - 1)]; };
+  auto rank = [&](double p) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * v.size())) - 1)];
+  };
   s.median = rank(0.5);
   s.p99 = rank(0.99);
   s.max = v.back();
@@ -394,9 +396,9 @@ std::vector<std::string> shm_port_files(int domain) {
 // ---------------------------------------------------------------------------------------------
 // Report
 
-void print_row(const char* part, std::size_t n, const Stats& s, const char* unit, double scale, const char* note) {
-  std::printf("  %-26s %9zu %10.2f %10.2f %10.2f  %-3s %s\n", part, n, s.median * scale, s.p99 * scale,
-              s.max * scale, unit, note);
+void print_row(const char* part, const Stats& s, int decimals, const char* unit, const char* note) {
+  std::printf("  %-26s %9zu %10.*f %10.*f %10.*f  %-3s %s\n", part, s.n, decimals, s.median, decimals, s.p99,
+              decimals, s.max, unit, note);
 }
 
 const char* verdict(bool ok) { return ok ? "ok" : "MISSED"; }
@@ -443,21 +445,22 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (pingpong) {
     std::snprintf(note, sizeof note, "PlantState %zu B, stream_writer/reader, echo from its listener",
                   pingpong->sample_bytes);
-    print_row("1 DDS ping-pong RTT", pingpong->rtt_us.n, pingpong->rtt_us, "us", 1, note);
+    print_row("1 DDS ping-pong RTT", pingpong->rtt_us, 1, "us", note);
   }
   if (loop && options.wants("plant")) {
-    std::snprintf(note, sizeof note, "SimbodyPlant::step, accuracy %.0e, %.0f ms, pivs closed loop",
-                  loop->accuracy, loop->period_s * 1e3);
-    print_row("2 plant step", loop->step_us.n, loop->step_us, "us", 1, note);
+    std::snprintf(note, sizeof note,
+                  "SimbodyPlant::step, accuracy %.0e, %.0f ms, pivs closed loop (max|x_b| %.3f mm)", loop->accuracy,
+                  loop->period_s * 1e3, loop->max_abs_base_x_m * 1e3);
+    print_row("2 plant step", loop->step_us, 1, "us", note);
   }
   if (law) {
     std::snprintf(note, sizeof note, "pivs_torque over %zu scenario states; clock reads ~%.0f ns included",
                   law->distinct_states, law->timer_overhead_ns);
-    print_row("3 control law", law->ns.n, law->ns, "ns", 1, note);
+    print_row("3 control law", law->ns, 0, "ns", note);
     std::printf("  %-26s %9s %10llu\n", "  heap allocations", "", static_cast<unsigned long long>(law->allocations));
   }
   if (scenario) {
-    std::printf("  %-26s %9llu %10.2f %10s %10s  %-3s %s\n", "4 scenario step (lockstep)",
+    std::printf("  %-26s %9llu %10.1f %10s %10s  %-3s %s\n", "4 scenario step (lockstep)",
                 static_cast<unsigned long long>(scenario->steps), scenario->step_us(), "-", "-", "us",
                 "mean: plant's loop wall / steps (excludes start-up)");
     std::printf("  %-26s %9s %10.3f s plant loop, %.3f s launcher run, %.3f s whole trep_launch\n",
@@ -479,22 +482,29 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     std::printf("  scenario step / budget         %8.3f\n", *ratio);
   }
 
+  auto target = [](const std::string& label, const std::string& value, const std::string& status) {
+    std::printf("    %-34s %12s   %s\n", label.c_str(), value.c_str(), status.c_str());
+  };
+  auto fixed = [](double v, int decimals, const char* unit) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.*f%s", decimals, v, unit);
+    return std::string(text);
+  };
   std::printf("\n  targets\n");
+  const std::string ratio_label = "scenario step / budget <= " + fixed(kRatioTarget, 1, "");
   if (ratio) {
-    std::printf("    scenario step / budget <= %.1f      %8.3f      %s\n", kRatioTarget, *ratio,
-                verdict(*ratio <= kRatioTarget));
+    target(ratio_label, fixed(*ratio, 3, ""), verdict(*ratio <= kRatioTarget));
   } else {
-    std::printf("    scenario step / budget <= %.1f      %8s      (needs all four parts)\n", kRatioTarget, "n/a");
+    target(ratio_label, "n/a", "(needs all four parts)");
   }
   if (law) {
-    std::printf("    law median <= %.0f us               %8.3f us   %s\n", kLawTargetNs * 1e-3, law->ns.median * 1e-3,
-                verdict(law->ns.median <= kLawTargetNs));
-    std::printf("    law heap allocations == 0        %8llu      %s\n",
-                static_cast<unsigned long long>(law->allocations), verdict(law->allocations == 0));
+    target("law median <= " + fixed(kLawTargetNs * 1e-3, 0, " us"), fixed(law->ns.median * 1e-3, 3, " us"),
+           verdict(law->ns.median <= kLawTargetNs));
+    target("law heap allocations == 0", std::to_string(law->allocations), verdict(law->allocations == 0));
   }
   if (loop && options.wants("plant"))
-    std::printf("    plant step ~%.0f us (reference)     %8.2f us   (%+.0f%%)\n", kPlantReferenceUs,
-                loop->step_us.median, 100.0 * (loop->step_us.median / kPlantReferenceUs - 1.0));
+    target("plant step ~" + fixed(kPlantReferenceUs, 0, " us") + " (reference)", fixed(loop->step_us.median, 2, " us"),
+           fixed(100.0 * (loop->step_us.median / kPlantReferenceUs - 1.0), 0, "% vs reference"));
 
   std::vector<std::string> leftovers = shm_port_files(dds.domain_id);
   if (options.wants("scenario")) {
@@ -519,8 +529,13 @@ int main(int argc, char** argv) {
   trep::CommonOptions common;
   common.domain_id = 150;
   trep::add_common_options(app, common);
-  app.get_option("--domain")->description("private DDS domain of the ping-pong; the scenario uses domain + 1 (default 150)");
-  app.get_option("--model")->description("TREP-R model YAML of the plant and law parts (default: model/trep_r.yaml; the scenario uses deploy/scenario.yaml's)");
+  app.get_option("--domain")->description(
+      "private DDS domain of the ping-pong; the scenario uses domain + 1 (default 150)");
+  app.get_option("--qos")->description(
+      "Fast DDS QoS XML profiles of the ping-pong (default: $TREP_QOS_FILE or deploy/qos.xml)");
+  app.get_option("--model")->description(
+      "TREP-R model YAML of the plant and law parts (default: model/trep_r.yaml; the scenario uses "
+      "deploy/scenario.yaml's)");
   BenchOptions options;
   app.add_option("--round-trips", options.round_trips, "timed ping-pong round trips (default 5000)")
       ->check(CLI::PositiveNumber);

@@ -10,6 +10,8 @@
 
 namespace trep {
 
+const std::vector<std::string> kLogLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
+
 dds::DdsOptions CommonOptions::dds() const {
   dds::DdsOptions o;
   o.domain_id = domain_id >= 0 ? domain_id : dds::domain_from_env(0);
@@ -27,7 +29,8 @@ void add_common_options(CLI::App& app, CommonOptions& options) {
   app.add_option("--qos", options.qos_file, "Fast DDS QoS XML profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")
       ->check(CLI::ExistingFile);
   app.add_option("--model", options.model_file, "TREP-R model YAML (default: model/trep_r.yaml)");
-  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error (default: $TREP_LOG_LEVEL or info)");
+  app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error (default: $TREP_LOG_LEVEL or info)")
+      ->check(CLI::IsMember(kLogLevels));
 }
 
 int run_main(const std::string& name, const CommonOptions& options, const std::function<int()>& body) {

@@ -23,10 +23,12 @@ int main(int argc, char** argv) {
   app.add_option("--clock", clock, "lockstep or realtime (overrides clock)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")->check(CLI::PositiveNumber);
   app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error (passed on to every process)")
+      ->check(CLI::IsMember(trep::kLogLevels));
   CLI11_PARSE(app, argc, argv);
   trep::CommonOptions common;
   common.log_level = log_level;
+  if (!log_level.empty()) setenv("TREP_LOG_LEVEL", log_level.c_str(), 1);  // the children inherit it
   return trep::run_main("trep_launch", common, [&] {
     // Relative paths in the config resolve against the repository root.
     trep::deploy::LaunchConfig config =

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "trep/components/dds.hpp"
 
@@ -20,6 +21,9 @@ struct CommonOptions {
 };
 
 void add_common_options(CLI::App& app, CommonOptions& options);
+
+// Names spdlog accepts for --log-level.
+extern const std::vector<std::string> kLogLevels;
 
 // Runs `body` with logging set up; any exception becomes "<name>: error: <what>" on stderr and
 // exit code 2 (configuration and start-up failures), so no program ends in a crash or a trace.
