@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <numeric>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -62,7 +63,7 @@ struct BenchOptions {
 
 struct Stats {
   std::size_t n = 0;
-  double median = 0, p99 = 0, max = 0;
+  double mean = 0, median = 0, p99 = 0, max = 0;
 };
 
 Stats summarize(std::vector<double> v) {
@@ -70,6 +71,7 @@ Stats summarize(std::vector<double> v) {
   s.n = v.size();
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
   // Nearest-rank percentiles.
   auto rank = [&](double p) {
     return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * v.size())) - 1)];
@@ -397,8 +399,8 @@ std::vector<std::string> shm_port_files(int domain) {
 // Report
 
 void print_row(const char* part, const Stats& s, int decimals, const char* unit, const char* note) {
-  std::printf("  %-26s %9zu %10.*f %10.*f %10.*f  %-3s %s\n", part, s.n, decimals, s.median, decimals, s.p99,
-              decimals, s.max, unit, note);
+  std::printf("  %-26s %9zu %10.*f %10.*f %10.*f %10.*f  %-3s %s\n", part, s.n, decimals, s.mean, decimals, s.median,
+              decimals, s.p99, decimals, s.max, unit, note);
 }
 
 const char* verdict(bool ok) { return ok ? "ok" : "MISSED"; }
@@ -440,7 +442,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (options.wants("scenario")) domains += " / " + std::to_string(dds.domain_id + 1);
   std::printf("\nTREP-R latency budget (%u CPUs, domain %s)\n\n", std::thread::hardware_concurrency(),
               domains.c_str());
-  std::printf("  %-26s %9s %10s %10s %10s\n", "part", "samples", "median", "p99", "max");
+  std::printf("  %-26s %9s %10s %10s %10s %10s\n", "part", "samples", "mean", "median", "p99", "max");
   char note[200];
   if (pingpong) {
     std::snprintf(note, sizeof note, "PlantState %zu B, stream_writer/reader, echo from its listener",
@@ -460,8 +462,8 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     std::printf("  %-26s %9s %10llu\n", "  heap allocations", "", static_cast<unsigned long long>(law->allocations));
   }
   if (scenario) {
-    std::printf("  %-26s %9llu %10.1f %10s %10s  %-3s %s\n", "4 scenario step (lockstep)",
-                static_cast<unsigned long long>(scenario->steps), scenario->step_us(), "-", "-", "us",
+    std::printf("  %-26s %9llu %10.1f %10s %10s %10s  %-3s %s\n", "4 scenario step (lockstep)",
+                static_cast<unsigned long long>(scenario->steps), scenario->step_us(), "-", "-", "-", "us",
                 "mean: plant's loop wall / steps (excludes start-up)");
     std::printf("  %-26s %9s %10.3f s plant loop, %.3f s launcher run, %.3f s whole trep_launch\n",
                 "  wall", "", scenario->plant_wall_s, scenario->launcher_wall_s, scenario->process_wall_s);
@@ -475,11 +477,15 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   }
   std::optional<double> ratio;
   if (scenario && pingpong && loop && law && options.wants("plant")) {
-    const double budget_us = pingpong->rtt_us.median + loop->step_us.median + law->ns.median * 1e-3;
+    // The scenario yields only a mean (loop wall / steps), so the ratio compares means; the
+    // median-based figure is printed beside it.
+    const double budget_us = pingpong->rtt_us.mean + loop->step_us.mean + law->ns.mean * 1e-3;
+    const double budget_median_us = pingpong->rtt_us.median + loop->step_us.median + law->ns.median * 1e-3;
     ratio = scenario->step_us() / budget_us;
-    std::printf("  budget RTT + plant + law       %8.2f us (medians: %.2f + %.2f + %.3f)\n", budget_us,
-                pingpong->rtt_us.median, loop->step_us.median, law->ns.median * 1e-3);
-    std::printf("  scenario step / budget         %8.3f\n", *ratio);
+    std::printf("  budget RTT + plant + law       %8.2f us (means: %.2f + %.2f + %.3f)\n", budget_us,
+                pingpong->rtt_us.mean, loop->step_us.mean, law->ns.mean * 1e-3);
+    std::printf("  scenario step / budget         %8.3f  (against the medians' sum %.2f us: %.3f)\n", *ratio,
+                budget_median_us, scenario->step_us() / budget_median_us);
   }
 
   auto target = [](const std::string& label, const std::string& value, const std::string& status) {

@@ -69,6 +69,8 @@ struct ControllerNode::Impl {
     diagnostics.a_d(convert::to_array(ref.a_d));
     diagnostics.x(convert::to_array(law_diag.x));
     diagnostics.tip_error(convert::to_array(law_diag.tip_error));
+    diagnostics.base_x_m(state.base_x_m);
+    diagnostics.tau(convert::to_array(torque.tau));
     diagnostics.det_jjt(law_diag.det_jjt);
     diagnostics.det_jvs(law_diag.det_jvs);
     diagnostics.null_space_dir(convert::to_array(law_diag.null_space_dir));

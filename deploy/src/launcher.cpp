@@ -30,50 +30,38 @@ class RunInterrupted : public std::runtime_error {
   RunInterrupted() : std::runtime_error("interrupted") {}
 };
 
-// The launcher's own view of the graph: it records every state, command and diagnostics sample.
+// The launcher's own view of the run. It reads only the diagnostics (they carry the state's base
+// deflection and the command's torque), so the graph pays one extra delivery per period, not three.
 class Monitor {
  public:
   explicit Monitor(const dds::DdsOptions& options)
       : participant_("trep_launch_monitor", options),
-        states_(participant_, dds::kPlantStateTopic, dds::kStreamReaderProfile,
-                [this](const PlantState& m, const auto&) { store(state_by_seq_, m.seq(), m); }),
-        commands_(participant_, dds::kCommandTopic, dds::kStreamReaderProfile,
-                  [this](const JointCommand& m, const auto&) { store(command_by_seq_, m.seq(), m); }),
         diagnostics_(participant_, dds::kDiagnosticsTopic, dds::kStreamReaderProfile,
-                     [this](const ControllerDiagnostics& m, const auto&) { store(diag_by_seq_, m.seq(), m); }),
+                     [this](const ControllerDiagnostics& m, const auto&) { store(m); }),
         plans_(participant_, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
                [](const TrajectoryPlan&, const auto&) {}) {}
 
-  bool graph_matched() const {
-    return commands_.matched() >= 1 && diagnostics_.matched() >= 1 && plans_.matched() >= 1;
-  }
-  // Readers of trep/plant/state besides the controller and trajectory.
-  static constexpr int kStateReaders = 1;
+  bool graph_matched() const { return diagnostics_.matched() >= 1 && plans_.matched() >= 1; }
 
   bool complete(std::uint64_t steps) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return state_by_seq_.size() >= steps && command_by_seq_.size() >= steps && diag_by_seq_.size() >= steps;
+    return by_seq_.size() >= steps;
   }
 
   std::vector<RunSample> samples(std::uint64_t steps) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (duplicates_ > 0) throw std::runtime_error(fmt::format("{} samples arrived more than once", duplicates_));
+    if (duplicates_ > 0) throw std::runtime_error(fmt::format("{} diagnostics arrived more than once", duplicates_));
     std::vector<RunSample> out;
     out.reserve(steps);
     for (std::uint64_t k = 0; k < steps; ++k) {
-      const auto s = state_by_seq_.find(k);
-      const auto c = command_by_seq_.find(k);
-      const auto d = diag_by_seq_.find(k);
-      if (s == state_by_seq_.end() || c == command_by_seq_.end() || d == diag_by_seq_.end())
-        throw std::runtime_error(fmt::format("samples of period {} are missing (state {}, command {}, diagnostics {})",
-                                             k, s != state_by_seq_.end(), c != command_by_seq_.end(),
-                                             d != diag_by_seq_.end()));
+      const auto d = by_seq_.find(k);
+      if (d == by_seq_.end()) throw std::runtime_error(fmt::format("the diagnostics of period {} are missing", k));
       RunSample r;
-      r.t_s = s->second.stamp_s();
-      r.base_x_m = s->second.base_x_m();
+      r.t_s = d->second.stamp_s();
+      r.base_x_m = d->second.base_x_m();
       r.tip_error_m = std::hypot(d->second.tip_error()[0], d->second.tip_error()[1]);
       r.det_jjt = d->second.det_jjt();
-      r.tau_nm = c->second.tau();
+      r.tau_nm = d->second.tau();
       r.qdd_rad_s2 = d->second.qdd_ref();
       out.push_back(r);
     }
@@ -82,25 +70,19 @@ class Monitor {
 
   std::string progress() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return fmt::format("{} states, {} commands, {} diagnostics", state_by_seq_.size(), command_by_seq_.size(),
-                       diag_by_seq_.size());
+    return fmt::format("{} diagnostics", by_seq_.size());
   }
 
  private:
-  template <class Msg>
-  void store(std::map<std::uint64_t, Msg>& by_seq, std::uint64_t seq, const Msg& m) {
+  void store(const ControllerDiagnostics& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!by_seq.emplace(seq, m).second) ++duplicates_;
+    if (!by_seq_.emplace(m.seq(), m).second) ++duplicates_;
   }
 
   mutable std::mutex mutex_;
-  std::map<std::uint64_t, PlantState> state_by_seq_;
-  std::map<std::uint64_t, JointCommand> command_by_seq_;
-  std::map<std::uint64_t, ControllerDiagnostics> diag_by_seq_;
+  std::map<std::uint64_t, ControllerDiagnostics> by_seq_;
   std::size_t duplicates_ = 0;
   dds::Participant participant_;
-  dds::Reader<PlantState, PlantStatePubSubType> states_;
-  dds::Reader<JointCommand, JointCommandPubSubType> commands_;
   dds::Reader<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_;
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plans_;
 };
@@ -172,8 +154,8 @@ RunMetrics run_once(const LaunchConfig& config, const model::TrepModel& model, c
     return monitor.graph_matched();
   });
 
-  // Controller, trajectory and this monitor read the state.
-  const int state_readers = 2 + Monitor::kStateReaders;
+  // The controller and the trajectory (its first sample) read the state.
+  const int state_readers = 2;
   graph.start("plant_sim",
               command("plant_sim/trep_plant_sim", {"--clock", config.clock, "--expect-readers",
                                                    std::to_string(state_readers), "--start-timeout",

@@ -51,6 +51,124 @@ class CommandMailbox {
   bool has_ = false;
 };
 
+// One control period at a time: publish state k, apply the command answering k, step. Shared by
+// both clock modes; in lockstep it runs inside the command listener (one thread hop less).
+class PlantLoop {
+ public:
+  PlantLoop(const model::TrepModel& model, const PlantNodeOptions& options, std::uint64_t steps,
+            dds::Writer<PlantState, PlantStatePubSubType>& writer)
+      : plant_(model.params, options.sim), period_s_(model.control_period_s), steps_(steps), writer_(writer) {
+    plant_.reset(options.initial);
+  }
+
+  std::uint64_t period() const { return k_; }
+  bool finished() const { return k_ >= steps_; }
+
+  void publish_state() {
+    msg_.seq(k_);
+    msg_.stamp_s(plant_.time_s());
+    convert::fill_plant_state(plant_.state(), msg_);
+    msg_.base_ddx_m_s2(plant_.base_acceleration_m_s2());
+    msg_.tau_applied(convert::to_array(tau_applied_));
+    msg_.torque_limited(torque_limited_);
+    msg_.late_commands(late_);
+    if (!writer_.write(msg_)) throw std::runtime_error(fmt::format("cannot write state {}", k_));
+  }
+
+  // `cmd` answers the current period, or is null when it did not arrive in time (hold).
+  void apply_and_step(const JointCommand* cmd) {
+    if (cmd == nullptr) {
+      ++late_;
+    } else {
+      if (cmd->mode() != COMMAND_TORQUE)
+        throw std::runtime_error(fmt::format("command {}: velocity mode is not supported by plant_sim", k_));
+      const model::Vec3 tau = convert::to_vec3(cmd->tau());
+      if (tau.allFinite()) {
+        tau_held_ = tau;
+      } else {
+        spdlog::warn("command {}: non-finite torque ignored, previous torque held", k_);
+      }
+    }
+    tau_applied_ = plant_.step(tau_held_, period_s_);
+    torque_limited_ = plant_.last_torque_limited();
+    if (torque_limited_) ++limited_periods_;
+    ++k_;
+  }
+
+  std::string summary(double wall_s) const {
+    return fmt::format("{} {} steps in {:.3f} s wall (real-time factor {:.2f}); late commands {}; torque-limited periods {}",
+                       finished() ? "completed" : "interrupted after", k_, wall_s,
+                       k_ * period_s_ / std::max(wall_s, 1e-9), late_, limited_periods_);
+  }
+
+ private:
+  SimbodyPlant plant_;
+  const double period_s_;
+  const std::uint64_t steps_;
+  dds::Writer<PlantState, PlantStatePubSubType>& writer_;
+  PlantState msg_;
+  model::Vec3 tau_held_ = model::Vec3::Zero();
+  model::Vec3 tau_applied_ = model::Vec3::Zero();
+  bool torque_limited_ = false;
+  std::uint64_t k_ = 0, late_ = 0, limited_periods_ = 0;
+};
+
+// Lockstep: each command answering the current state steps the plant and publishes the next state
+// from the listener thread; the main thread only watches for completion, errors and stalls.
+class LockstepDriver {
+ public:
+  explicit LockstepDriver(PlantLoop& loop) : loop_(loop) {}
+
+  void start() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    started_ = true;
+    progress_ = Clock::now();
+    loop_.publish_state();
+  }
+
+  void on_command(const JointCommand& cmd) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!started_ || done_ || cmd.seq() != loop_.period()) return;  // stale or not ours
+      try {
+        loop_.apply_and_step(&cmd);
+        if (loop_.finished()) {
+          done_ = true;
+        } else {
+          loop_.publish_state();
+        }
+      } catch (const std::exception& e) {
+        error_ = e.what();
+        done_ = true;
+      }
+      progress_ = Clock::now();
+    }
+    changed_.notify_all();
+  }
+
+  // Returns when the run is complete or shutdown was requested; throws on errors and stalls.
+  void wait(double command_timeout_s) {
+    const auto stall = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(command_timeout_s));
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!done_ && !Shutdown::requested()) {
+      changed_.wait_for(lock, std::chrono::milliseconds(50));
+      if (!done_ && Clock::now() - progress_ > stall)
+        throw std::runtime_error(
+            fmt::format("no command answering state {} within {} s", loop_.period(), command_timeout_s));
+    }
+    done_ = true;  // a late command after shutdown must not step any more
+    if (!error_.empty()) throw std::runtime_error(error_);
+  }
+
+ private:
+  PlantLoop& loop_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  bool started_ = false, done_ = false;
+  std::string error_;
+  Clock::time_point progress_;
+};
+
 }  // namespace
 
 ClockMode parse_clock_mode(const std::string& name) {
@@ -63,16 +181,22 @@ int run_plant_node(const model::TrepModel& model, const PlantNodeOptions& option
   const double period_s = model.control_period_s;
   const double duration_s = options.duration_s > 0 ? options.duration_s : model.circle.duration_s + model.circle.hold_s;
   const auto steps = static_cast<std::uint64_t>(std::llround(duration_s / period_s));
-  SimbodyPlant plant(model.params, options.sim);
-  plant.reset(options.initial);
+  const bool lockstep = options.clock == ClockMode::Lockstep;
 
   dds::Participant participant("trep_plant_sim", dds_options);
   dds::Writer<PlantState, PlantStatePubSubType> state_writer(participant, dds::kPlantStateTopic,
                                                              dds::kStreamWriterProfile);
+  PlantLoop loop(model, options, steps, state_writer);
+  LockstepDriver lockstep_driver(loop);
   CommandMailbox mailbox;
   dds::Reader<JointCommand, JointCommandPubSubType> command_reader(
-      participant, dds::kCommandTopic, dds::kStreamReaderProfile,
-      [&](const JointCommand& cmd, const auto&) { mailbox.put(cmd); });
+      participant, dds::kCommandTopic, dds::kStreamReaderProfile, [&](const JointCommand& cmd, const auto&) {
+        if (lockstep) {
+          lockstep_driver.on_command(cmd);
+        } else {
+          mailbox.put(cmd);
+        }
+      });
 
   const auto start_timeout = std::chrono::milliseconds(std::llround(options.start_timeout_s * 1000));
   spdlog::info("waiting for {} state reader(s) and a command writer", options.expect_state_readers);
@@ -82,59 +206,29 @@ int run_plant_node(const model::TrepModel& model, const PlantNodeOptions& option
   if (!command_reader.wait_for_writers(1, start_timeout))
     throw std::runtime_error(fmt::format("no writer of {} matched within {} s", dds::kCommandTopic,
                                          options.start_timeout_s));
-  spdlog::info("graph matched: running {} steps of {} s ({})", steps, period_s,
-               options.clock == ClockMode::Lockstep ? "lockstep" : "realtime");
+  spdlog::info("graph matched: running {} steps of {} s ({})", steps, period_s, lockstep ? "lockstep" : "realtime");
 
-  PlantState msg;
-  JointCommand cmd;
-  model::Vec3 tau_held = model::Vec3::Zero();
-  model::Vec3 tau_applied = model::Vec3::Zero();
-  bool torque_limited = false;
-  std::uint64_t late = 0, limited_periods = 0, k = 0;
   const auto wall_start = Clock::now();
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
-  for (; k < steps && !Shutdown::requested(); ++k) {
-    const Clock::time_point tick = wall_start + static_cast<Clock::rep>(k) * period;
-    if (options.clock == ClockMode::Realtime) std::this_thread::sleep_until(tick);
-    msg.seq(k);
-    msg.stamp_s(plant.time_s());
-    convert::fill_plant_state(plant.state(), msg);
-    msg.base_ddx_m_s2(plant.base_acceleration_m_s2());
-    msg.tau_applied(convert::to_array(tau_applied));
-    msg.torque_limited(torque_limited);
-    msg.late_commands(late);
-    if (!state_writer.write(msg)) throw std::runtime_error(fmt::format("cannot write state {}", k));
-
-    const Clock::time_point deadline =
-        options.clock == ClockMode::Lockstep
-            ? Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.command_timeout_s))
-            : tick + std::chrono::duration_cast<Clock::duration>(period * options.deadline_fraction);
-    const bool on_time = mailbox.wait_for_seq(k, deadline, cmd);
-    if (Shutdown::requested()) break;
-    if (on_time) {
-      if (cmd.mode() != COMMAND_TORQUE)
-        throw std::runtime_error(fmt::format("command {}: velocity mode is not supported by plant_sim", k));
-      const model::Vec3 tau = convert::to_vec3(cmd.tau());
-      if (tau.allFinite()) {
-        tau_held = tau;
-      } else {
-        spdlog::warn("command {}: non-finite torque ignored, previous torque held", k);
-      }
-    } else if (options.clock == ClockMode::Lockstep) {
-      throw std::runtime_error(fmt::format("no command answering state {} within {} s", k, options.command_timeout_s));
-    } else {
-      ++late;
+  if (lockstep) {
+    lockstep_driver.start();
+    lockstep_driver.wait(options.command_timeout_s);
+  } else {
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
+    JointCommand cmd;
+    while (!loop.finished() && !Shutdown::requested()) {
+      const Clock::time_point tick = wall_start + static_cast<Clock::rep>(loop.period()) * period;
+      std::this_thread::sleep_until(tick);
+      loop.publish_state();
+      const auto deadline = tick + std::chrono::duration_cast<Clock::duration>(period * options.deadline_fraction);
+      const bool on_time = mailbox.wait_for_seq(loop.period(), deadline, cmd);
+      if (Shutdown::requested()) break;
+      loop.apply_and_step(on_time ? &cmd : nullptr);
     }
-    tau_applied = plant.step(tau_held, period_s);
-    torque_limited = plant.last_torque_limited();
-    if (torque_limited) ++limited_periods;
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
   // Readers must hold every state before this process (and its writer history) goes away.
   state_writer.wait_for_acknowledgments(std::chrono::seconds(5));
-  spdlog::info("{} {} steps in {:.3f} s wall (real-time factor {:.2f}); late commands {}; torque-limited periods {}",
-               k == steps ? "completed" : "interrupted after", k, wall_s, k * period_s / std::max(wall_s, 1e-9), late,
-               limited_periods);
+  spdlog::info("{}", loop.summary(wall_s));
   return 0;
 }
 

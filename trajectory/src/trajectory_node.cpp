@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 #include <trepPubSubTypes.h>
 
+#include <condition_variable>
+#include <memory>
 #include <mutex>
 
 #include "trep/components/convert.hpp"
@@ -40,14 +42,24 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
     Shutdown::wait();
     return 0;
   }
-  dds::Reader<PlantState, PlantStatePubSubType> state_reader(
+  std::condition_variable anchored;
+  auto state_reader = std::make_unique<dds::Reader<PlantState, PlantStatePubSubType>>(
       participant, dds::kPlantStateTopic, dds::kStreamReaderProfile, [&](const PlantState& msg, const auto&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (published) return;
-        const model::RobotState s = convert::to_robot_state(msg);
-        publish(model::tip_position(model.params, s.base_x_m, s.q));
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (published) return;
+          const model::RobotState s = convert::to_robot_state(msg);
+          publish(model::tip_position(model.params, s.base_x_m, s.q));
+        }
+        anchored.notify_all();
       });
   spdlog::info("waiting for the first plant state to anchor the plan at the tip");
+  {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (!published && !Shutdown::requested()) anchored.wait_for(lock, std::chrono::milliseconds(50));
+  }
+  // The plan is out: stop receiving states, every one would cost the graph a wake-up here.
+  state_reader.reset();
   Shutdown::wait();
   return 0;
 }
