@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ccache pkg-config
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  libsimbody-dev libeigen3-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libzstd-dev
+  libsimbody-dev libeigen3-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libzstd-dev liblz4-dev zlib1g-dev
   libgtest-dev libgmock-dev
   graphviz iproute2 procps
 )
