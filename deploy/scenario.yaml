@@ -13,3 +13,7 @@ trajectory:
 runs:
   - law: pivs                # b_b from the model
   - law: pinv                # b_b = 0: plain pseudoinverse control
+logger:
+  enabled: true              # each run recorded to <output_dir>/<law>.mcap; metrics.json from the logs
+  # config: deploy/logger.yaml   # compression, chunk bounds, extra topics
+plots: true                  # Fig. 6 panels (PNG) in output_dir from the logs

@@ -18,3 +18,10 @@ target_include_directories(trep_idl PUBLIC ${gen_dir})
 target_link_libraries(trep_idl PUBLIC fastrtps fastcdr)
 target_compile_options(trep_idl PRIVATE -w)
 set_target_properties(trep_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The IDL text itself, embedded for the logger: it is the MCAP schema of every recorded topic.
+file(READ ${TREP_IDL_FILES} TREP_IDL_TEXT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${TREP_IDL_FILES})
+configure_file(idl_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp @ONLY)
+add_library(trep_idl_text STATIC ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp)
+target_include_directories(trep_idl_text PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

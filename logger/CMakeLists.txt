@@ -1,0 +1,26 @@
+# trep_mcap: our own MCAP writer/reader (zstd, lz4 frame, uncompressed chunks), independent of DDS.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TREP_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(TREP_LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(TREP_ZLIB REQUIRED IMPORTED_TARGET zlib)
+
+add_library(trep_mcap STATIC src/mcap_writer.cpp src/mcap_reader.cpp)
+target_include_directories(trep_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(trep_mcap PUBLIC PkgConfig::TREP_ZSTD PkgConfig::TREP_LZ4 PkgConfig::TREP_ZLIB)
+
+# trep_mcap_bench: writer throughput (MB/s of payload) for each chunk compression; not a test.
+add_executable(trep_mcap_bench bench/mcap_writer_bench.cpp)
+target_link_libraries(trep_mcap_bench PRIVATE trep_mcap CLI11::CLI11)
+
+# The recorder process (DDS -> MCAP) and trep-log (info, export, metrics, plot, recover).
+add_library(trep_log_lib STATIC src/decode.cpp src/log_tools.cpp)
+target_include_directories(trep_log_lib PUBLIC include)
+target_link_libraries(trep_log_lib PUBLIC trep_mcap trep_deploy_lib trep_trajectory_msg trep_model trep_idl
+                      trep_idl_text trep_config fastrtps fastcdr)
+
+add_executable(trep_logger src/main.cpp src/recorder.cpp src/raw_type.cpp)
+target_include_directories(trep_logger PRIVATE include)
+target_link_libraries(trep_logger PRIVATE trep_mcap trep_dds trep_idl_text)
+
+add_executable(trep-log src/trep_log_main.cpp)
+target_link_libraries(trep-log PRIVATE trep_log_lib CLI11::CLI11)

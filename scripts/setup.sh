@@ -1,20 +1,30 @@
 #!/usr/bin/env bash
-# Installs every Debian package the project needs (build, run, test). Idempotent.
+# Installs every package the project needs (build, run, test): Debian's, then the npm packages of
+# the MCAP interoperability test. Idempotent; `apt-get update` runs first whenever anything is missing.
 set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
 packages=(
   build-essential cmake ccache pkg-config
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  libsimbody-dev libeigen3-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libzstd-dev liblz4-dev zlib1g-dev
+  libsimbody-dev libeigen3-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
+  libzstd-dev liblz4-dev zlib1g-dev
   libgtest-dev libgmock-dev
-  graphviz iproute2 procps
+  graphviz gnuplot-nox iproute2 procps
 )
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# Any Node.js with npm will do (the machine may bring its own); Debian's otherwise.
+command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 if ((${#missing[@]})); then
   echo "setup: installing ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
   apt-get -o DPkg::Lock::Timeout=600 update -qq
   apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${missing[@]}"
+fi
+interop="$root/tests/interop"
+if [ ! -f "$interop/node_modules/.package-lock.json" ] || [ "$interop/package-lock.json" -nt "$interop/node_modules/.package-lock.json" ]; then
+  echo "setup: npm ci in tests/interop"
+  (cd "$interop" && npm ci --no-audit --no-fund --loglevel=error)
 fi

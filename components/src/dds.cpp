@@ -124,6 +124,13 @@ fdds::DataReader* Participant::create_reader(const std::string& topic_name, fdds
   return r;
 }
 
+fdds::DataReaderQos Participant::reader_qos(const std::string& profile) const {
+  fdds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error(fmt::format("no data reader QoS profile '{}'", profile));
+  return qos;
+}
+
 void Participant::delete_writer(fdds::DataWriter* writer) {
   if (writer != nullptr) publisher_->delete_datawriter(writer);
 }

@@ -3,7 +3,11 @@
 #include <spdlog/spdlog.h>
 #include <trepPubSubTypes.h>
 
+#include <fmt/format.h>
+
+#include <cmath>
 #include <mutex>
+#include <stdexcept>
 #include <optional>
 
 #include "trep/components/convert.hpp"
@@ -32,7 +36,11 @@ struct ControllerNode::Impl {
     plan = trajectory::from_message(msg);
     spdlog::info("trajectory plan '{}' received: {} segments, ends at {:.3f} s", plan->name, plan->segments.size(),
                  plan->end_time_s());
-    if (pending_state) {
+    answer_pending();
+  }
+
+  void answer_pending() {
+    if (plan && ready && pending_state) {
       answer(*pending_state);
       pending_state.reset();
     }
@@ -40,8 +48,8 @@ struct ControllerNode::Impl {
 
   void on_state(const PlantState& msg) {
     std::lock_guard<std::mutex> lock(mutex);
-    if (!plan) {
-      // The plant waits for this answer; it is sent as soon as the plan arrives.
+    if (!plan || !ready) {
+      // The plant waits for this answer; it is sent as soon as the plan and the readers are there.
       pending_state = msg;
       return;
     }
@@ -89,6 +97,7 @@ struct ControllerNode::Impl {
   const ControllerNodeOptions options;
   std::mutex mutex;
   std::optional<trajectory::Plan> plan;
+  bool ready = false;
   std::optional<PlantState> pending_state;
   TorqueCommand torque;
   LawDiagnostics law_diag;
@@ -111,11 +120,27 @@ ControllerNode::ControllerNode(const model::ModelParams& params, const Controlle
 ControllerNode::~ControllerNode() = default;
 
 int ControllerNode::run() {
-  spdlog::info("law {} (b_b = {}), K_v = {}, K_p = {}: waiting for plant states", law_name(impl_->options.law),
-               impl_->options.gains.b_b, impl_->options.gains.K_v, impl_->options.gains.K_p);
+  Impl& impl = *impl_;
+  const auto timeout = std::chrono::milliseconds(std::llround(impl.options.start_timeout_s * 1000));
+  if (!impl.command_writer.wait_for_readers(impl.options.command_readers, timeout) ||
+      !impl.diagnostics_writer.wait_for_readers(impl.options.diagnostics_readers, timeout))
+    throw std::runtime_error(fmt::format("{} of {} command readers and {} of {} diagnostics readers matched within {} s",
+                                         impl.command_writer.matched(), impl.options.command_readers,
+                                         impl.diagnostics_writer.matched(), impl.options.diagnostics_readers,
+                                         impl.options.start_timeout_s));
+  {
+    std::lock_guard<std::mutex> lock(impl.mutex);
+    impl.ready = true;
+    impl.answer_pending();
+  }
+  spdlog::info("law {} (b_b = {}), K_v = {}, K_p = {}: answering plant states", law_name(impl.options.law),
+               impl.options.gains.b_b, impl.options.gains.K_v, impl.options.gains.K_p);
   Shutdown::wait();
-  std::lock_guard<std::mutex> lock(impl_->mutex);
-  spdlog::info("stopping: answered {} states, {} guard activations", impl_->answered, impl_->guard_count);
+  // Every reliable reader (plant, logger) gets what was written before this process goes away.
+  impl.command_writer.wait_for_acknowledgments(std::chrono::seconds(3));
+  impl.diagnostics_writer.wait_for_acknowledgments(std::chrono::seconds(3));
+  std::lock_guard<std::mutex> lock(impl.mutex);
+  spdlog::info("stopping: answered {} states, {} guard activations", impl.answered, impl.guard_count);
   return 0;
 }
 

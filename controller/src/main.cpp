@@ -10,12 +10,25 @@ int main(int argc, char** argv) {
   trep::add_common_options(app, common);
   std::string law = "pivs";
   app.add_option("--law", law, "control law: pivs (b_b from the model) or pinv (b_b = 0)");
+  int command_readers = 1, diagnostics_readers = 0;
+  double start_timeout_s = 30;
+  app.add_option("--command-readers", command_readers,
+                 "readers of the command that must match before the first answer (default 1: the plant)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--diagnostics-readers", diagnostics_readers,
+                 "readers of the diagnostics that must match before the first answer (default 0)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--start-timeout", start_timeout_s, "seconds to wait for those readers (default 30)")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_controller", common, [&] {
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::controller::ControllerNodeOptions options;
     options.law = trep::controller::parse_law(law);
     options.gains = {model.gains.K_v, model.gains.K_p, trep::controller::law_b_b(options.law, model.gains)};
+    options.command_readers = command_readers;
+    options.diagnostics_readers = diagnostics_readers;
+    options.start_timeout_s = start_timeout_s;
     trep::controller::ControllerNode node(model.params, options, common.dds());
     return node.run();
   });

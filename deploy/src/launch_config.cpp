@@ -17,7 +17,7 @@ std::string resolve(const std::string& path, const std::string& root) {
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
   doc.expect_only({"model", "qos", "domain_id", "clock", "plant", "output_dir", "start_timeout_s", "run_timeout_s",
-                   "trajectory", "runs"});
+                   "trajectory", "runs", "logger", "plots"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
@@ -36,6 +36,13 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (t.has("radius_m")) c.radius_m = t["radius_m"].as_positive();
     if (t.has("plan")) c.plan_file = resolve(t["plan"].as_string(), root);
   }
+  if (doc.has("logger")) {
+    const config::Node l = doc["logger"];
+    l.expect_only({"enabled", "config"});
+    c.logger = l.get_bool("enabled", true);
+    if (l.has("config")) c.logger_config = resolve(l["config"].as_string(), root);
+  }
+  c.plots = doc.get_bool("plots", true);
   const config::Node runs = doc["runs"];
   if (!runs.is_sequence() || runs.size() == 0) runs.fail("expected a non-empty list of runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {

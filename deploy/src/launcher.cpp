@@ -17,6 +17,7 @@
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/logger/log_tools.hpp"
 #include "trep/model/model.hpp"
 
 namespace trep::deploy {
@@ -56,13 +57,7 @@ class Monitor {
     for (std::uint64_t k = 0; k < steps; ++k) {
       const auto d = by_seq_.find(k);
       if (d == by_seq_.end()) throw std::runtime_error(fmt::format("the diagnostics of period {} are missing", k));
-      RunSample r;
-      r.t_s = d->second.stamp_s();
-      r.base_x_m = d->second.base_x_m();
-      r.tip_error_m = std::hypot(d->second.tip_error()[0], d->second.tip_error()[1]);
-      r.det_jjt = d->second.det_jjt();
-      r.tau_nm = d->second.tau();
-      r.qdd_rad_s2 = d->second.qdd_ref();
+      RunSample r = logger::run_sample(d->second);
       out.push_back(r);
     }
     return out;
@@ -130,7 +125,12 @@ void supervise(double timeout_s, const std::string& what, Done done) {
   }
 }
 
-RunMetrics run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run) {
+struct RunResult {
+  RunMetrics live;           // from the launcher's own subscription
+  std::string log_file;      // empty without the logger
+};
+
+RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run) {
   dds::DdsOptions dds_options{config.domain_id, config.qos_file};
   Monitor monitor(dds_options);
   const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}};
@@ -144,18 +144,31 @@ RunMetrics run_once(const LaunchConfig& config, const model::TrepModel& model, c
   };
 
   Graph graph;
+  RunResult result;
+  const int logger_readers = config.logger ? 1 : 0;
+  if (config.logger) {
+    result.log_file = (std::filesystem::path(config.output_dir) / (run.law + ".mcap")).string();
+    std::vector<std::string> args = {"--out", result.log_file};
+    if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
+    // Started first and stopped last, so it records the whole run.
+    graph.start("logger", command("logger/trep_logger", args), env);
+  }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
   graph.start("trajectory", command("trajectory/trep_trajectory", trajectory_args), env);
-  graph.start("controller", command("controller/trep_controller", {"--law", run.law}), env);
+  graph.start("controller",
+              command("controller/trep_controller",
+                      {"--law", run.law, "--command-readers", std::to_string(1 + logger_readers), "--diagnostics-readers",
+                       std::to_string(1 + logger_readers), "--start-timeout", fmt::format("{}", config.start_timeout_s)}),
+              env);
   supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
     graph.check();
     return monitor.graph_matched();
   });
 
-  // The controller and the trajectory (its first sample) read the state.
-  const int state_readers = 2;
+  // The controller, the trajectory (its first sample) and the logger read the state.
+  const int state_readers = 2 + logger_readers;
   graph.start("plant_sim",
               command("plant_sim/trep_plant_sim", {"--clock", config.clock, "--expect-readers",
                                                    std::to_string(state_readers), "--start-timeout",
@@ -171,7 +184,8 @@ RunMetrics run_once(const LaunchConfig& config, const model::TrepModel& model, c
   const std::vector<std::string> unclean = graph.stop_all();
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
   spdlog::info("{}: {} periods in {:.2f} s wall", run.law, steps, wall_s);
-  return compute_metrics(monitor.samples(steps), model.circle.duration_s);
+  result.live = compute_metrics(monitor.samples(steps), model.circle.duration_s);
+  return result;
 }
 
 void print_summary(const std::string& law, const RunMetrics& m) {
@@ -190,10 +204,20 @@ int launch(const LaunchConfig& config) {
   const model::TrepModel model = model::load_model(config.model_file);
   std::filesystem::create_directories(config.output_dir);
   std::vector<std::pair<std::string, RunMetrics>> results;
+  std::vector<logger::RunLog> logs;
   for (const RunSpec& run : config.runs) {
     spdlog::info("run '{}': domain {}, clock {}", run.law, config.domain_id, config.clock);
     try {
-      results.emplace_back(run.law, run_once(config, model, run));
+      const RunResult r = run_once(config, model, run);
+      RunMetrics metrics = r.live;
+      if (!r.log_file.empty()) {
+        // metrics.json comes from the log; it must agree with what the launcher saw live.
+        logs.push_back(logger::load_run(r.log_file));
+        metrics = logger::metrics_of(logs.back());
+        if (metrics_json({{run.law, metrics}}) != metrics_json({{run.law, r.live}}))
+          throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
+      }
+      results.emplace_back(run.law, metrics);
     } catch (const RunInterrupted&) {
       spdlog::warn("interrupted: the graph was stopped");
       return 130;
@@ -207,6 +231,10 @@ int launch(const LaunchConfig& config) {
   out << metrics_json(results);
   if (!out) throw std::runtime_error("cannot write " + path);
   std::printf("metrics written to %s\n", path.c_str());
+  if (config.plots && !logs.empty()) {
+    const std::vector<std::string> panels = logger::plot_runs(logs, model.params, config.output_dir);
+    std::printf("Fig. 6 panels: %s\n", fmt::format("{}", fmt::join(panels, ", ")).c_str());
+  }
   return 0;
 }
 

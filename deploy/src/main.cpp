@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   app.add_option("--clock", clock, "lockstep or realtime (overrides clock)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")->check(CLI::PositiveNumber);
   app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
+  bool no_logger = false, no_plots = false;
+  app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
+  app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error (passed on to every process)")
       ->check(CLI::IsMember(trep::kLogLevels));
   CLI11_PARSE(app, argc, argv);
@@ -46,6 +49,8 @@ int main(int argc, char** argv) {
       config.clock = clock;
     }
     if (radius > 0) config.radius_m = radius;
+    if (no_logger) config.logger = false;
+    if (no_plots) config.plots = false;
     if (domain >= 0) {
       config.domain_id = domain;
     } else if (std::getenv("TREP_DOMAIN") != nullptr) {

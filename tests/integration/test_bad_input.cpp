@@ -29,7 +29,8 @@ void expect_one_line_error(const ProgramResult& r, const std::string& needle) {
 }
 
 const std::vector<std::string> kPrograms = {"controller/trep_controller", "trajectory/trep_trajectory",
-                                            "plant_sim/trep_plant_sim", "deploy/trep_launch"};
+                                            "plant_sim/trep_plant_sim", "deploy/trep_launch",
+                                            "logger/trep_logger", "logger/trep-log"};
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <atomic>
@@ -69,6 +70,8 @@ class Participant {
                                                     eprosima::fastdds::dds::TypeSupport type,
                                                     const std::string& profile,
                                                     eprosima::fastdds::dds::DataReaderListener* listener);
+  // The QoS a reader created with `profile` gets; throws if the profile does not exist.
+  eprosima::fastdds::dds::DataReaderQos reader_qos(const std::string& profile) const;
   void delete_writer(eprosima::fastdds::dds::DataWriter* writer);
   void delete_reader(eprosima::fastdds::dds::DataReader* reader);
   eprosima::fastdds::dds::DomainParticipant* get() { return participant_; }

@@ -14,6 +14,10 @@ namespace trep::controller {
 struct ControllerNodeOptions {
   Law law = Law::Pivs;
   PivsGains gains;
+  // Readers that must have matched before the first answer (e.g. the logger), so none misses it.
+  int command_readers = 1;
+  int diagnostics_readers = 0;
+  double start_timeout_s = 30;
 };
 
 class ControllerNode {

@@ -27,6 +27,9 @@ struct LaunchConfig {
   std::optional<double> radius_m;
   std::string plan_file;
   std::vector<RunSpec> runs;
+  bool logger = true;       // record each run to <output_dir>/<law>.mcap and take the metrics from it
+  std::string logger_config;
+  bool plots = true;        // the Fig. 6 panels from the logs
   std::string bin_dir;      // where the process executables live (build tree)
 };
 

@@ -1,0 +1,43 @@
+#pragma once
+// What trep-log does with a recorded run: decode it, compute the metrics, export CSV, plot Fig. 6.
+#include <trep.h>
+
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "trep/deploy/metrics.hpp"
+#include "trep/logger/mcap.hpp"
+#include "trep/model/model.hpp"
+#include "trep/trajectory/trajectory.hpp"
+
+namespace trep::logger {
+
+// The metrics sample of one period, from the controller's diagnostics (one place for the launcher's
+// live monitor and for the log).
+deploy::RunSample run_sample(const ControllerDiagnostics& d);
+
+struct RunLog {
+  std::string path;
+  std::string law;
+  mcap::FileInfo info;
+  std::vector<PlantState> states;                  // by seq
+  std::vector<ControllerDiagnostics> diagnostics;  // by seq
+  std::optional<trajectory::Plan> plan;
+  double motion_end_s = 0;                         // start of the plan's final hold
+};
+
+// Throws mcap::McapError / std::runtime_error with a one-line message naming the file.
+RunLog load_run(const std::string& path);
+deploy::RunMetrics metrics_of(const RunLog& run);
+
+// CSV of one topic, a column per field (arrays as q[0], q[1], ...) decoded through the type's
+// XTypes description; throws std::invalid_argument naming the topics present if `topic` is not.
+void export_csv(const std::string& path, const std::string& topic, std::ostream& out);
+
+// The six Fig. 6 panels as PNG files (gnuplot, pngcairo) in `out_dir`, the runs overlaid.
+std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model::ModelParams& params,
+                                   const std::string& out_dir);
+
+}  // namespace trep::logger

@@ -1,0 +1,38 @@
+#pragma once
+// The logger process: subscribes to every topic of the graph (and any trep/... topic named in its
+// config) and writes the serialized payloads as they arrived into one MCAP file per run.
+// Schema: encoding omgidl, name = scoped IDL struct name, data = the IDL text; message encoding cdr;
+// channel metadata: the reader's QoS; log time = receive time, publish time = source timestamp.
+#include <string>
+#include <vector>
+
+#include "trep/components/dds.hpp"
+#include "trep/logger/mcap.hpp"
+
+namespace trep::logger {
+
+struct TopicSpec {
+  std::string topic;
+  std::string type_name;     // scoped IDL name, e.g. trep::PlantState
+  std::string qos_profile;   // reader profile in the QoS file
+};
+
+struct RecorderOptions {
+  std::string output_file;   // the final .mcap path (written as .mcap.active until closed)
+  mcap::WriterOptions writer;
+  std::vector<TopicSpec> topics;
+};
+
+// The four topics of shared/docs/interfaces.md.
+std::vector<TopicSpec> default_topics();
+
+// Logger YAML: {compression, chunk_size_bytes, chunk_duration_ms, topics: [{name, type, qos_profile}]}
+// (extra topics are added to the defaults; names must start with "trep/" and types exist in the IDL).
+// Throws config::ConfigError naming the key.
+void load_recorder_config(const std::string& path, RecorderOptions& options);
+// Throws std::invalid_argument if a topic's type is not one of the IDL's.
+void validate_topics(const std::vector<TopicSpec>& topics);
+
+int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds);
+
+}  // namespace trep::logger

@@ -1,0 +1,280 @@
+#include "trep/logger/log_tools.hpp"
+
+#include <fmt/format.h>
+#include <trepPubSubTypes.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "trep/components/process.hpp"
+#include "trep/idl/idl_text.hpp"
+#include "trep/logger/decode.hpp"
+#include "trep/trajectory/plan_message.hpp"
+
+namespace trep::logger {
+namespace {
+
+template <class PubSub, class Msg>
+bool decode_typed(const mcap::Message& m, Msg& out) {
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
+  std::copy(m.data.begin(), m.data.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(m.data.size());
+  PubSub type;
+  try {
+    return type.deserialize(&payload, &out);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+template <class Msg>
+void sort_by_seq(std::vector<Msg>& v) {
+  std::stable_sort(v.begin(), v.end(), [](const Msg& a, const Msg& b) { return a.seq() < b.seq(); });
+}
+
+}  // namespace
+
+deploy::RunSample run_sample(const ControllerDiagnostics& d) {
+  deploy::RunSample r;
+  r.t_s = d.stamp_s();
+  r.base_x_m = d.base_x_m();
+  r.tip_error_m = std::hypot(d.tip_error()[0], d.tip_error()[1]);
+  r.det_jjt = d.det_jjt();
+  r.tau_nm = d.tau();
+  r.qdd_rad_s2 = d.qdd_ref();
+  return r;
+}
+
+RunLog load_run(const std::string& path) {
+  RunLog run;
+  run.path = path;
+  std::size_t undecodable = 0;
+  run.info = mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
+    bool ok = true;
+    if (c.topic == "trep/plant/state") {
+      ok = decode_typed<PlantStatePubSubType>(m, run.states.emplace_back());
+      if (!ok) run.states.pop_back();
+    } else if (c.topic == "trep/controller/diagnostics") {
+      ok = decode_typed<ControllerDiagnosticsPubSubType>(m, run.diagnostics.emplace_back());
+      if (!ok) run.diagnostics.pop_back();
+    } else if (c.topic == "trep/trajectory") {
+      TrajectoryPlan msg;
+      ok = decode_typed<TrajectoryPlanPubSubType>(m, msg);
+      if (ok) run.plan = trajectory::from_message(msg);
+    }
+    if (!ok) ++undecodable;
+  });
+  if (undecodable > 0) throw std::runtime_error(fmt::format("{}: {} messages do not decode", path, undecodable));
+  if (run.diagnostics.empty()) throw std::runtime_error(fmt::format("{}: no controller diagnostics recorded", path));
+  sort_by_seq(run.states);
+  sort_by_seq(run.diagnostics);
+  run.law = run.diagnostics.front().law();
+  if (run.plan && !run.plan->segments.empty()) {
+    const trajectory::Segment& last = run.plan->segments.back();
+    run.motion_end_s = last.kind == trajectory::SegmentKind::Hold ? last.t_start_s : run.plan->end_time_s();
+  } else {
+    throw std::runtime_error(fmt::format("{}: no trajectory plan recorded (needed for the hold window)", path));
+  }
+  return run;
+}
+
+deploy::RunMetrics metrics_of(const RunLog& run) {
+  std::vector<deploy::RunSample> samples;
+  samples.reserve(run.diagnostics.size());
+  for (const ControllerDiagnostics& d : run.diagnostics) samples.push_back(run_sample(d));
+  return deploy::compute_metrics(samples, run.motion_end_s);
+}
+
+void export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
+  // Two passes: the columns first (sequences may grow), then the rows.
+  std::vector<std::pair<std::uint64_t, std::vector<Field>>> rows;
+  std::unique_ptr<DynamicDecoder> decoder;
+  std::set<std::string> topics;
+  bool schema_differs = false;
+  mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
+    topics.insert(c.topic);
+    if (c.topic != topic) return;
+    if (!decoder) decoder = std::make_unique<DynamicDecoder>(c.metadata.count("dds_type") ? c.metadata.at("dds_type") : "");
+    rows.emplace_back(m.log_time_ns, std::vector<Field>{});
+    decoder->decode(m.data.data(), m.data.size(), rows.back().second);
+  });
+  const mcap::FileInfo info = mcap::read_file(path);
+  for (const mcap::Channel& c : info.channels) {
+    if (c.topic != topic) continue;
+    for (const mcap::Schema& s : info.schemas)
+      if (s.id == c.schema_id && s.data != idl::idl_text()) schema_differs = true;
+  }
+  if (topics.count(topic) == 0) {
+    std::string list;
+    for (const mcap::Channel& c : info.channels) list += (list.empty() ? "" : ", ") + c.topic;
+    throw std::invalid_argument(fmt::format("{}: no topic '{}' (topics: {})", path, topic, list.empty() ? "none" : list));
+  }
+  if (schema_differs)
+    std::fprintf(stderr, "trep-log: warning: the recorded IDL differs from this build's; decoded with this build's types\n");
+  std::vector<std::string> columns;
+  std::set<std::string> known;
+  for (const auto& row : rows)
+    for (const Field& f : row.second)
+      if (known.insert(f.name).second) columns.push_back(f.name);
+  out << "log_time_ns";
+  for (const std::string& c : columns) out << ',' << c;
+  out << '\n';
+  for (const auto& [log_time, fields] : rows) {
+    std::map<std::string, const std::string*> by_name;
+    for (const Field& f : fields) by_name[f.name] = &f.text;
+    out << log_time;
+    for (const std::string& c : columns) {
+      out << ',';
+      const auto it = by_name.find(c);
+      if (it == by_name.end()) continue;
+      const std::string& text = *it->second;
+      if (text.find_first_of(",\"\n") != std::string::npos) {
+        out << '"';
+        for (char ch : text) out << (ch == '"' ? std::string("\"\"") : std::string(1, ch));
+        out << '"';
+      } else {
+        out << text;
+      }
+    }
+    out << '\n';
+  }
+}
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+// A gnuplot double-quoted string (backslash escapes).
+std::string gnuplot_string(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+struct Panel {
+  std::string file, title, ylabel, xlabel = "t [s]";
+  bool time_axis = true;
+  bool log_y = false;
+};
+
+// One data file per run: t q1 q2 q3 qdd1 qdd2 qdd3 x_b det e_x e_y tip_x tip_y com_x com_y.
+std::string write_series(const RunLog& run, const model::ModelParams& params, const std::string& dir, std::size_t index) {
+  const std::string file = fmt::format("{}/run{}.tsv", dir, index);
+  std::ofstream out(file);
+  std::map<std::uint64_t, const PlantState*> state_by_seq;
+  for (const PlantState& s : run.states) state_by_seq[s.seq()] = &s;
+  for (const ControllerDiagnostics& d : run.diagnostics) {
+    const auto it = state_by_seq.find(d.seq());
+    if (it == state_by_seq.end()) continue;
+    const PlantState& s = *it->second;
+    // Joint accelerations from the measured rates (central differences where both neighbours exist).
+    model::Vec3 qdd = model::Vec3::Constant(std::nan(""));
+    const auto prev = state_by_seq.find(d.seq() - 1), next = state_by_seq.find(d.seq() + 1);
+    if (d.seq() > 0 && prev != state_by_seq.end() && next != state_by_seq.end()) {
+      const double dt = next->second->stamp_s() - prev->second->stamp_s();
+      for (int j = 0; j < 3; ++j) qdd[j] = (next->second->dq()[j] - prev->second->dq()[j]) / dt;
+    }
+    const model::Vec3 q(s.q()[0], s.q()[1], s.q()[2]);
+    const model::Vec2 com = model::com_position(params, s.base_x_m(), q);
+    out << fmt::format("{:.6f}\t{:.6f}\t{:.6f}\t{:.6f}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.8f}\t{:.8f}\t{:.8f}\t{:.8f}\n",
+                       s.stamp_s(), q[0] * kRadToDeg, q[1] * kRadToDeg, q[2] * kRadToDeg, qdd[0], qdd[1], qdd[2],
+                       s.base_x_m() * 1e3, d.det_jjt(), d.tip_error()[0] * 1e3, d.tip_error()[1] * 1e3, d.x()[0],
+                       d.x()[1], com.x(), com.y());
+  }
+  return file;
+}
+
+}  // namespace
+
+std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model::ModelParams& params,
+                                   const std::string& out_dir) {
+  if (runs.empty()) throw std::invalid_argument("no runs to plot");
+  std::filesystem::create_directories(out_dir);
+  char tmp_template[] = "/tmp/trep_plot_XXXXXX";
+  if (mkdtemp(tmp_template) == nullptr) throw std::runtime_error("cannot create a temporary folder");
+  const std::string tmp = tmp_template;
+  std::vector<std::string> data;
+  for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(write_series(runs[i], params, tmp, i));
+
+  const std::vector<Panel> panels = {
+      {"fig6a_joint_angles.png", "(a) Joint angles", "q [deg]"},
+      {"fig6b_joint_accelerations.png", "(b) Joint accelerations", "q'' [rad/s^2]"},
+      {"fig6c_base_displacement.png", "(c) Base displacement", "x_b [mm]"},
+      {"fig6d_det_jjt.png", "(d) det(J J^T)", "det(J J^T) [m^4]", "t [s]", true, true},
+      {"fig6e_tip_error.png", "(e) Tip error (inertial frame)", "x_d - x [mm]"},
+      {"fig6f_paths.png", "(f) Tip and centre-of-mass paths", "Y [m]", "X [m]", false},
+  };
+  std::string script = "set terminal pngcairo size 900,560 enhanced font 'Sans,10'\nset grid\nset key outside right top\n";
+  std::vector<std::string> written;
+  const char* dash[] = {"1", "2", "4", "5"};
+  for (const Panel& p : panels) {
+    const std::string file = (std::filesystem::path(out_dir) / p.file).string();
+    written.push_back(file);
+    script += fmt::format("set output {}\nset title {}\nset xlabel {}\nset ylabel {}\n", gnuplot_string(file), gnuplot_string(p.title),
+                          gnuplot_string(p.xlabel), gnuplot_string(p.ylabel));
+    script += p.log_y ? "set logscale y\n" : "unset logscale y\n";
+    script += "unset arrow\n";
+    if (p.time_axis) {
+      // The near-singular pass and the end of the circle.
+      script += "set arrow from 1.25, graph 0 to 1.25, graph 1 nohead dt 3 lc rgb 'gray40'\n";
+      script += "set arrow from 3.0, graph 0 to 3.0, graph 1 nohead dt 3 lc rgb 'gray40'\n";
+      script += "set size ratio 0\n";
+    } else {
+      script += "set size ratio -1\n";
+    }
+    std::vector<std::string> plots;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const std::string& law = runs[i].law;
+      const std::string dt = dash[i % 4];
+      auto line = [&](int column_x, int column_y, const std::string& label, const std::string& color) {
+        plots.push_back(fmt::format("{} using {}:{} with lines lw 1.5 dt {} lc rgb '{}' title {}", gnuplot_string(data[i]),
+                                    column_x, column_y, dt, color, gnuplot_string(law + " " + label)));
+      };
+      const char* joint_colors[] = {"#1f77b4", "#d62728", "#2ca02c"};
+      const char* run_colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
+      if (p.file == "fig6a_joint_angles.png") {
+        for (int j = 0; j < 3; ++j) line(1, 2 + j, fmt::format("q{}", j + 1), joint_colors[j]);
+      } else if (p.file == "fig6b_joint_accelerations.png") {
+        for (int j = 0; j < 3; ++j) line(1, 5 + j, fmt::format("q''{}", j + 1), joint_colors[j]);
+      } else if (p.file == "fig6c_base_displacement.png") {
+        line(1, 8, "x_b", run_colors[i % 4]);
+      } else if (p.file == "fig6d_det_jjt.png") {
+        line(1, 9, "det", run_colors[i % 4]);
+      } else if (p.file == "fig6e_tip_error.png") {
+        line(1, 10, "e_x", joint_colors[0]);
+        line(1, 11, "e_y", joint_colors[1]);
+      } else {
+        line(12, 13, "tip", joint_colors[0]);
+        line(14, 15, "CoM", joint_colors[1]);
+      }
+    }
+    script += "plot " + fmt::format("{}", fmt::join(plots, ", \\\n     ")) + "\n";
+  }
+  const std::string script_file = tmp + "/fig6.gp";
+  std::ofstream(script_file) << script;
+  int status = -1;
+  {
+    ChildProcess gnuplot("gnuplot", {"/usr/bin/gnuplot", script_file}, {}, tmp + "/gnuplot.out", tmp + "/gnuplot.err");
+    status = gnuplot.wait_for(std::chrono::seconds(60)).value_or(-1);
+  }
+  std::string err;  // gnuplot's last words name the problem
+  {
+    std::ifstream in(tmp + "/gnuplot.err");
+    for (std::string line; std::getline(in, line);)
+      if (line.find_first_not_of(" \t^") != std::string::npos) err = line;
+  }
+  std::filesystem::remove_all(tmp);
+  if (status != 0) throw std::runtime_error(fmt::format("gnuplot failed ({}): {}", ChildProcess::describe(status), err));
+  return written;
+}
+
+}  // namespace trep::logger

@@ -1,0 +1,204 @@
+#include "trep/logger/recorder.hpp"
+
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastrtps/types/TypeObjectFactory.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#include "trep/components/config.hpp"
+#include "trep/components/shutdown.hpp"
+#include "trep/idl/idl_text.hpp"
+#include "trep/logger/raw_type.hpp"
+#include "trepTypeObject.h"
+
+namespace trep::logger {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+
+std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  return static_cast<std::uint64_t>(t.seconds()) * 1'000'000'000ull + t.nanosec();
+}
+
+std::uint64_t wall_ns() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+std::map<std::string, std::string> qos_metadata(const fdds::DataReaderQos& qos, const std::string& type_name,
+                                                const std::string& profile) {
+  const bool reliable = qos.reliability().kind == fdds::RELIABLE_RELIABILITY_QOS;
+  const char* durability = qos.durability().kind == fdds::VOLATILE_DURABILITY_QOS          ? "VOLATILE"
+                           : qos.durability().kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS ? "TRANSIENT_LOCAL"
+                                                                                           : "PERSISTENT";
+  const bool keep_all = qos.history().kind == fdds::KEEP_ALL_HISTORY_QOS;
+  return {{"dds_type", type_name},
+          {"qos_profile", profile},
+          {"reliability", reliable ? "RELIABLE" : "BEST_EFFORT"},
+          {"durability", durability},
+          {"history", keep_all ? "KEEP_ALL" : fmt::format("KEEP_LAST {}", qos.history().depth)}};
+}
+
+// Writes every sample of one topic into the shared MCAP writer.
+class TopicRecorder : public fdds::DataReaderListener {
+ public:
+  TopicRecorder(std::string topic, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex)
+      : topic_(std::move(topic)), channel_(channel), writer_(writer), writer_mutex_(writer_mutex) {}
+
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const std::uint64_t received = to_ns(info.reception_timestamp);
+      std::lock_guard<std::mutex> lock(writer_mutex_);
+      writer_.write(channel_, sequence_++, received != 0 ? received : wall_ns(), to_ns(info.source_timestamp),
+                    sample_.bytes.data(), sample_.bytes.size());
+    }
+  }
+  void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& status) override {
+    lost_ += status.total_count_change;
+  }
+  void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& status) override {
+    lost_ += status.total_count_change;
+  }
+
+  const std::string& topic() const { return topic_; }
+  std::uint32_t received() const { return sequence_; }
+  std::uint64_t lost() const { return lost_; }
+
+ private:
+  const std::string topic_;
+  const std::uint16_t channel_;
+  mcap::Writer& writer_;
+  std::mutex& writer_mutex_;
+  RawSample sample_;
+  std::uint32_t sequence_ = 0;  // MCAP sequence: per channel, from 0
+  std::atomic<std::uint64_t> lost_{0};
+};
+
+}  // namespace
+
+std::vector<TopicSpec> default_topics() {
+  return {{dds::kPlantStateTopic, "trep::PlantState", dds::kStreamReaderProfile},
+          {dds::kCommandTopic, "trep::JointCommand", dds::kStreamReaderProfile},
+          {dds::kDiagnosticsTopic, "trep::ControllerDiagnostics", dds::kStreamReaderProfile},
+          {dds::kTrajectoryTopic, "trep::TrajectoryPlan", dds::kLatchedReaderProfile}};
+}
+
+void validate_topics(const std::vector<TopicSpec>& topics) {
+  registertrepTypes();
+  std::set<std::string> seen;
+  for (const TopicSpec& t : topics) {
+    if (eprosima::fastrtps::types::TypeObjectFactory::get_instance()->get_type_identifier(t.type_name, true) == nullptr)
+      throw std::invalid_argument(fmt::format("topic {}: type '{}' is not defined in idl/trep.idl", t.topic, t.type_name));
+    if (!seen.insert(t.topic).second) throw std::invalid_argument(fmt::format("topic {} is listed twice", t.topic));
+  }
+}
+
+void load_recorder_config(const std::string& path, RecorderOptions& options) {
+  const config::Node root = config::Node::load_file(path);
+  root.expect_only({"compression", "chunk_size_bytes", "chunk_duration_ms", "topics"});
+  if (root.has("compression")) {
+    try {
+      options.writer.compression = mcap::parse_compression(root["compression"].as_string());
+    } catch (const std::invalid_argument& e) {
+      root["compression"].fail(e.what());
+    }
+  }
+  if (root.has("chunk_size_bytes")) {
+    const long bytes = root["chunk_size_bytes"].as_int();
+    if (bytes < 1024) root["chunk_size_bytes"].fail("must be >= 1024");
+    options.writer.chunk_size_bytes = static_cast<std::size_t>(bytes);
+  }
+  if (root.has("chunk_duration_ms"))
+    options.writer.chunk_duration_ns = static_cast<std::uint64_t>(root["chunk_duration_ms"].as_positive() * 1e6);
+  if (root.has("topics")) {
+    const config::Node topics = root["topics"];
+    for (std::size_t i = 0; i < topics.size(); ++i) {
+      const config::Node t = topics.at(i);
+      t.expect_only({"name", "type", "qos_profile"});
+      TopicSpec spec{t["name"].as_string(), t["type"].as_string(), t.get_string("qos_profile", dds::kStreamReaderProfile)};
+      if (spec.topic.rfind("trep/", 0) != 0) t["name"].fail("recorded topics must start with 'trep/'");
+      options.topics.push_back(spec);
+      try {
+        validate_topics(options.topics);
+      } catch (const std::invalid_argument& e) {
+        t.fail(e.what());
+      }
+    }
+  }
+}
+
+int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_options) {
+  validate_topics(options.topics);
+  std::filesystem::path out(options.output_file);
+  if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+  mcap::Writer writer(options.output_file, options.writer);
+  std::mutex writer_mutex;
+
+  dds::Participant participant("trep_logger", dds_options);
+  std::map<std::string, std::uint16_t> schema_of_type;
+  std::vector<std::unique_ptr<TopicRecorder>> recorders;
+  std::vector<fdds::DataReader*> readers;
+  for (const TopicSpec& t : options.topics) {
+    auto schema = schema_of_type.find(t.type_name);
+    if (schema == schema_of_type.end())
+      schema = schema_of_type.emplace(t.type_name, writer.add_schema(t.type_name, "omgidl", idl::idl_text())).first;
+    // The channel exists before its reader can deliver anything.
+    const std::uint16_t channel = writer.add_channel(
+        schema->second, t.topic, "cdr", qos_metadata(participant.reader_qos(t.qos_profile), t.type_name, t.qos_profile));
+    recorders.push_back(std::make_unique<TopicRecorder>(t.topic, channel, writer, writer_mutex));
+    fdds::DataReader* reader = participant.create_reader(t.topic, fdds::TypeSupport(new RawPubSubType(t.type_name)),
+                                                         t.qos_profile, recorders.back().get());
+    readers.push_back(reader);
+  }
+  spdlog::info("recording {} topics to {} ({} chunks of at most {} ms)", options.topics.size(), options.output_file,
+               options.writer.compression == mcap::Compression::Zstd  ? "zstd"
+               : options.writer.compression == mcap::Compression::Lz4 ? "lz4"
+                                                                      : "uncompressed",
+               options.writer.chunk_duration_ns / 1'000'000);
+
+  // No data waits unflushed longer than the chunk duration bound, even when the traffic stops:
+  // checked every kFlushCheck, a chunk is flushed once older than the bound minus that period.
+  constexpr auto kFlushCheck = std::chrono::milliseconds(10);
+  const std::uint64_t check_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(kFlushCheck).count();
+  const std::uint64_t max_age_ns =
+      options.writer.chunk_duration_ns > 2 * check_ns ? options.writer.chunk_duration_ns - check_ns : check_ns;
+  while (!Shutdown::wait_for(kFlushCheck)) {
+    std::lock_guard<std::mutex> lock(writer_mutex);
+    writer.flush_if_older(wall_ns(), max_age_ns);
+  }
+  // Stop reception first: everything already taken is in the writer and gets written by close().
+  for (fdds::DataReader* r : readers) participant.delete_reader(r);
+  {
+    std::lock_guard<std::mutex> lock(writer_mutex);
+    writer.close();
+  }
+  std::uint64_t total = 0, lost = 0;
+  for (const auto& r : recorders) {
+    total += r->received();
+    lost += r->lost();
+  }
+  std::printf("logger: %s: %llu messages\n", writer.final_path().c_str(), static_cast<unsigned long long>(total));
+  for (const auto& r : recorders)
+    std::printf("logger:   %-32s %8u%s\n", r->topic().c_str(), r->received(),
+                r->lost() ? fmt::format("  ({} missed)", r->lost()).c_str() : "");
+  if (lost > 0) std::printf("logger: %llu samples missed\n", static_cast<unsigned long long>(lost));
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace trep::logger

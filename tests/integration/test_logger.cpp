@@ -1,0 +1,173 @@
+// The logger in the real graph: every sample recorded once, a complete indexed file whose metrics
+// equal the run's, crash safety under SIGKILL, the reference TypeScript reader, trep-log's errors.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "../support/programs.hpp"
+#include "trep/logger/log_tools.hpp"
+#include "trep/logger/mcap.hpp"
+
+using namespace trep::test_support;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kDomainRecording = 76;
+constexpr int kDomainKill = 77;
+constexpr double kMaxUnflushed_s = 0.100;  // the chunk duration bound of the issue
+
+std::string process_name(pid_t pid) {
+  std::string name = read_file("/proc/" + std::to_string(pid) + "/comm");
+  while (!name.empty() && name.back() == '\n') name.pop_back();
+  return name;
+}
+
+std::vector<std::string> launcher_argv(const TempDir& out, int domain, const std::vector<std::string>& extra) {
+  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
+                                   "--bin-dir", TREP_BINARY_DIR, "--out", out.path(), "--domain",
+                                   std::to_string(domain)};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+}  // namespace
+
+TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
+  TempDir out;
+  const ProgramResult run = run_program(launcher_argv(out, kDomainRecording, {"--law", "pivs"}));
+  ASSERT_EQ(run.status, 0) << run.err;
+  const std::string file = out.file("pivs.mcap");
+  EXPECT_NE(run.out.find(file), std::string::npos) << "the run says where the file went:\n" << run.out;
+  EXPECT_NE(run.out.find("trep/plant/state"), std::string::npos) << run.out;
+
+  std::map<std::string, std::multiset<std::uint64_t>> seqs;
+  const trep::logger::RunLog log = trep::logger::load_run(file);
+  EXPECT_TRUE(log.info.complete);
+  EXPECT_GT(log.info.chunks, 1u);
+  for (const auto& s : log.states) seqs["state"].insert(s.seq());
+  for (const auto& d : log.diagnostics) seqs["diagnostics"].insert(d.seq());
+  constexpr std::uint64_t kSteps = 4000;
+  for (const auto& [topic, set] : seqs) {
+    EXPECT_EQ(set.size(), kSteps) << topic;
+    for (std::uint64_t k = 0; k < kSteps; ++k) EXPECT_EQ(set.count(k), 1u) << topic << " seq " << k;
+  }
+  EXPECT_TRUE(log.plan.has_value());
+  // The recorded payloads are the DDS serialized data with their encapsulation header.
+  trep::mcap::read_file(file, [](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
+    ASSERT_GE(m.data.size(), 4u);
+    EXPECT_EQ(m.data[0], 0x00) << c.topic;
+    EXPECT_EQ(m.data[1], 0x01) << c.topic << ": CDR little-endian";
+    EXPECT_EQ(c.message_encoding, "cdr");
+  });
+
+  const ProgramResult metrics = run_program({binary("logger/trep-log"), "metrics", file});
+  ASSERT_EQ(metrics.status, 0) << metrics.err;
+  const json from_log = json::parse(metrics.out);
+  const json from_run = json::parse(read_file(out.file("metrics.json")));
+  EXPECT_EQ(from_log, from_run);
+  for (const char* panel : {"fig6a_joint_angles.png", "fig6b_joint_accelerations.png", "fig6c_base_displacement.png",
+                            "fig6d_det_jjt.png", "fig6e_tip_error.png", "fig6f_paths.png"})
+    EXPECT_GT(std::filesystem::file_size(out.file(panel)), 10000u) << panel;
+
+  const ProgramResult info = run_program({binary("logger/trep-log"), "info", file});
+  EXPECT_EQ(info.status, 0) << info.err;
+  EXPECT_NE(info.out.find("complete:    yes"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("trep::ControllerDiagnostics"), std::string::npos) << info.out;
+
+  const ProgramResult csv = run_program({binary("logger/trep-log"), "export", file, "--topic", "trep/plant/state"});
+  ASSERT_EQ(csv.status, 0) << csv.err;
+  EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
+            "log_time_ns,seq,stamp_s,q[0],q[1],q[2],dq[0],dq[1],dq[2],base_x_m,base_dx_m_s,base_ddx_m_s2,"
+            "tau_applied[0],tau_applied[1],tau_applied[2],torque_limited,late_commands");
+  EXPECT_EQ(std::count(csv.out.begin(), csv.out.end(), '\n'), static_cast<long>(kSteps + 1));
+
+  // What Foxglove does: the reference MCAP library reads the index and decodes every message.
+  const ProgramResult node = run_program({"/usr/bin/env", "node", source("tests/interop/read_mcap.mjs"), file});
+  ASSERT_EQ(node.status, 0) << node.err;
+  const json summary = json::parse(node.out);
+  EXPECT_EQ(summary.at("counts").at("trep/plant/state").get<int>(), 4000);
+  EXPECT_EQ(summary.at("counts").at("trep/controller/command").get<int>(), 4000);
+  EXPECT_EQ(summary.at("counts").at("trep/controller/diagnostics").get<int>(), 4000);
+  EXPECT_EQ(summary.at("counts").at("trep/trajectory").get<int>(), 1);
+  EXPECT_EQ(summary.at("first_state_seq").get<int>(), 0);
+  EXPECT_NEAR(summary.at("first_state_q")[0].get<double>(), 139.6 * M_PI / 180, 1e-12);
+}
+
+TEST(Logger, SurvivesSigkillUpToTheLastChunkAndRecovers) {
+  const DomainShmGuard shm_guard{kDomainKill};
+  TempDir out;
+  trep::ChildProcess launcher("trep_launch",
+                              launcher_argv(out, kDomainKill, {"--law", "pivs", "--clock", "realtime", "--no-plots"}),
+                              {}, out.file("out"), out.file("err"));
+  pid_t logger = 0;
+  for (int i = 0; i < 800 && logger == 0; ++i) {
+    for (pid_t p : processes_on_domain(kDomainKill))
+      if (process_name(p) == "trep_logger") logger = p;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  ASSERT_NE(logger, 0) << read_file(out.file("err"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // mid-run in real time
+  const auto killed_at = std::chrono::system_clock::now();
+  kill(logger, SIGKILL);
+  const auto status = launcher.wait_for(std::chrono::seconds(30));
+  ASSERT_TRUE(status.has_value());
+  EXPECT_NE(*status, 0) << "the launcher reports the dead logger";
+  EXPECT_NE(read_file(out.file("err")).find("process 'logger' ended unexpectedly"), std::string::npos);
+
+  const std::string active = out.file("pivs.mcap.active");
+  ASSERT_TRUE(std::filesystem::exists(active));
+  std::uint64_t last_log_ns = 0, messages = 0;
+  const trep::mcap::FileInfo info = trep::mcap::read_file(active, [&](const auto&, const trep::mcap::Message& m) {
+    last_log_ns = std::max(last_log_ns, m.log_time_ns);
+    ++messages;
+  });
+  EXPECT_FALSE(info.complete);
+  ASSERT_GT(messages, 0u);
+  const double kill_s =
+      std::chrono::duration<double>(killed_at.time_since_epoch()).count();
+  EXPECT_LE(kill_s - last_log_ns * 1e-9, kMaxUnflushed_s) << "data lost before the kill";
+
+  const ProgramResult recovered = run_program({binary("logger/trep-log"), "recover", active});
+  ASSERT_EQ(recovered.status, 0) << recovered.err;
+  const trep::mcap::FileInfo fixed = trep::mcap::read_file(out.file("pivs.mcap"));
+  EXPECT_TRUE(fixed.complete);
+  EXPECT_EQ(fixed.messages, messages);
+  const ProgramResult node = run_program({"/usr/bin/env", "node", source("tests/interop/read_mcap.mjs"), out.file("pivs.mcap")});
+  EXPECT_EQ(node.status, 0) << node.err;
+}
+
+TEST(Logger, TrepLogBadInputIsOneLineAndNonZero) {
+  TempDir dir;
+  auto expect_error = [](const ProgramResult& r, const std::string& needle) {
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  };
+  const std::string tool = binary("logger/trep-log");
+  expect_error(run_program({tool, "info", dir.file("missing.mcap")}), "missing.mcap");
+  write_file(dir.file("text.mcap"), "this is not an MCAP file at all\n");
+  expect_error(run_program({tool, "info", dir.file("text.mcap")}), "text.mcap");
+  expect_error(run_program({tool, "metrics", dir.file("text.mcap")}), "text.mcap");
+
+  // A real log, cut in the middle.
+  {
+    trep::mcap::Writer w(dir.file("full.mcap"), {});
+    const auto schema = w.add_schema("trep::PlantState", "omgidl", "module trep { struct PlantState { double x; }; };");
+    const auto channel = w.add_channel(schema, "trep/plant/state", "cdr", {});
+    std::vector<std::uint8_t> payload = {0, 1, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8};
+    for (std::uint32_t i = 0; i < 5000; ++i) w.write(channel, i, 1000000ull * i, 1000000ull * i, payload.data(), payload.size());
+  }
+  const std::string full = read_file(dir.file("full.mcap"));
+  write_file(dir.file("cut.mcap"), full.substr(0, full.size() / 2));
+  expect_error(run_program({tool, "info", dir.file("cut.mcap")}), "recover");
+  expect_error(run_program({tool, "export", dir.file("cut.mcap"), "--topic", "trep/plant/state"}), "truncated");
+  expect_error(run_program({tool, "export", dir.file("full.mcap"), "--topic", "trep/nope"}), "no topic 'trep/nope'");
+  const ProgramResult help = run_program({tool, "export", "--help"});
+  EXPECT_EQ(help.status, 0);
+}
