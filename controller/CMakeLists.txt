@@ -1,6 +1,6 @@
-add_library(trep_controller_lib STATIC src/pivs.cpp)
+add_library(trep_controller_lib STATIC src/pivs.cpp src/laws.cpp src/friction_model.cpp)
 target_include_directories(trep_controller_lib PUBLIC include)
-target_link_libraries(trep_controller_lib PUBLIC trep_model)
+target_link_libraries(trep_controller_lib PUBLIC trep_model trep_config)
 
 add_executable(trep_controller src/main.cpp src/controller_node.cpp)
 target_include_directories(trep_controller PRIVATE include)

@@ -10,10 +10,17 @@ start_timeout_s: 30          # all participants must match within this
 run_timeout_s: 600           # a run taking longer is stopped and reported
 trajectory:
   radius_m: 0.07             # the model's circle; 0.0715 is the near-singular variant
-runs:
-  - law: pivs                # b_b from the model
+runs:                        # one after the other; each {law, name (default: law), friction, friction_scale}
+  - law: pivs                # paper (21)-(24), b_b from the model
   - law: pinv                # b_b = 0: plain pseudoinverse control
+  - law: pivs_velocity       # paper (25)-(26), through the plant's joint rate servo
+  - law: scvs                # paper (12)-(16)
+  - law: pivs_sr             # PIVS + null-space damping + feed-forward of the identified friction
+    friction: identified
+friction_identification:
+  from_run: pivs             # joint friction fitted to this run's log -> <output_dir>/friction.yaml
 logger:
   enabled: true              # each run recorded to <output_dir>/<law>.mcap; metrics.json from the logs
   # config: deploy/logger.yaml   # compression, chunk bounds, extra topics
 plots: true                  # Fig. 6 panels (PNG) in output_dir from the logs
+plot_runs: [pivs, pinv]      # the paper's comparison (scvs leaves the path: its scale hides the rest)

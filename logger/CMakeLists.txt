@@ -24,3 +24,8 @@ target_link_libraries(trep_logger PRIVATE trep_mcap trep_dds trep_idl_text)
 
 add_executable(trep-log src/trep_log_main.cpp)
 target_link_libraries(trep-log PRIVATE trep_log_lib CLI11::CLI11)
+
+# trep_logger_flood_bench: the recorder process under a flood of samples; not a test.
+add_executable(trep_logger_flood_bench bench/recorder_flood_bench.cpp)
+target_link_libraries(trep_logger_flood_bench PRIVATE trep_mcap trep_dds CLI11::CLI11)
+add_dependencies(trep_logger_flood_bench trep_logger)

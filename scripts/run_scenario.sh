@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# The main job: install, build, run the reference scenario through the whole process graph.
+# The main job: install, build, run the reference scenario through the whole process graph with
+# every control law (out/scenario/), then the near-singular variant (out/near_singular/).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/setup.sh"
 "$root/scripts/build.sh"
 build_dir=${TREP_BUILD_DIR:-$root/build}
-exec "$build_dir/deploy/trep_launch" --config "$root/deploy/scenario.yaml" --bin-dir "$build_dir" "$@"
+"$build_dir/deploy/trep_launch" --config "$root/deploy/scenario.yaml" --bin-dir "$build_dir" "$@"
+"$build_dir/deploy/trep_launch" --config "$root/deploy/near_singular.yaml" --bin-dir "$build_dir" "$@"

@@ -28,7 +28,9 @@ struct ControllerNode::Impl {
         state_reader(participant, dds::kPlantStateTopic, dds::kStreamReaderProfile,
                      [this](const PlantState& msg, const auto&) { on_state(msg); }) {
     diagnostics.law(law_name(options.law));
-    diagnostics.b_b(options.gains.b_b);
+    diagnostics.b_b(options.law == Law::Pinv                          ? 0.0
+                    : law_mode(options.law) == CommandMode::Velocity ? options.params.velocity.b_b
+                                                                     : options.params.pivs.b_b);
   }
 
   void on_plan(const TrajectoryPlan& msg) {
@@ -60,14 +62,15 @@ struct ControllerNode::Impl {
     const model::RobotState state = convert::to_robot_state(msg);
     const trajectory::Reference r = trajectory::evaluate(*plan, msg.stamp_s());
     TaskReference ref{r.x_d, r.v_d, r.a_d};
-    pivs_torque(params, options.gains, state, msg.base_ddx_m_s2(), ref, torque, law_diag);
-    if (law_diag.nonfinite_guard) ++guard_count;
+    compute_command(options.law, params, options.params, state, msg.base_ddx_m_s2(), ref, out);
+    const LawDiagnostics& d = out.diag;
+    if (d.nonfinite_guard) ++guard_count;
 
     command.seq(msg.seq());
     command.stamp_s(msg.stamp_s());
-    command.mode(COMMAND_TORQUE);
-    command.tau(convert::to_array(torque.tau));
-    command.dq_ref({0.0, 0.0, 0.0});
+    command.mode(out.mode == CommandMode::Velocity ? COMMAND_VELOCITY : COMMAND_TORQUE);
+    command.tau(convert::to_array(out.tau));
+    command.dq_ref(convert::to_array(out.dq_ref));
     command_writer.write(command);
 
     diagnostics.seq(msg.seq());
@@ -75,19 +78,26 @@ struct ControllerNode::Impl {
     diagnostics.x_d(convert::to_array(ref.x_d));
     diagnostics.v_d(convert::to_array(ref.v_d));
     diagnostics.a_d(convert::to_array(ref.a_d));
-    diagnostics.x(convert::to_array(law_diag.x));
-    diagnostics.tip_error(convert::to_array(law_diag.tip_error));
+    diagnostics.x(convert::to_array(d.x));
+    diagnostics.tip_error(convert::to_array(d.tip_error));
     diagnostics.base_x_m(state.base_x_m);
-    diagnostics.tau(convert::to_array(torque.tau));
-    diagnostics.det_jjt(law_diag.det_jjt);
-    diagnostics.det_jvs(law_diag.det_jvs);
-    diagnostics.null_space_dir(convert::to_array(law_diag.null_space_dir));
-    diagnostics.added_damping_kg_s(law_diag.added_damping_kg_s);
-    diagnostics.qdd_ref(convert::to_array(torque.qdd_ref));
-    diagnostics.torque_saturated(law_diag.torque_saturated);
-    diagnostics.rate_saturated(false);
-    diagnostics.nonfinite_guard(law_diag.nonfinite_guard);
-    diagnostics.damping_nonpositive(law_diag.damping_nonpositive);
+    diagnostics.ddq(msg.ddq());
+    diagnostics.tau(convert::to_array(out.tau));
+    diagnostics.dq_ref(convert::to_array(out.dq_ref));
+    diagnostics.tau_applied(msg.tau_applied());
+    diagnostics.det_jjt(d.det_jjt);
+    diagnostics.det_jvs(d.det_jvs);
+    diagnostics.null_space_dir(convert::to_array(d.null_space_dir));
+    diagnostics.added_damping_kg_s(d.added_damping_kg_s);
+    diagnostics.reactionless_kg_m_s(d.reactionless_kg_m_s);
+    diagnostics.sigma_min_m(d.sigma_min_m);
+    diagnostics.qdd_ref(convert::to_array(out.qdd_ref));
+    diagnostics.torque_saturated(d.torque_saturated);
+    diagnostics.rate_saturated(d.rate_saturated);
+    diagnostics.nonfinite_guard(d.nonfinite_guard);
+    diagnostics.damping_nonpositive(d.damping_nonpositive);
+    diagnostics.singular_guard(d.singular_guard);
+    diagnostics.scvs_switched(d.scvs_switched);
     diagnostics.guard_count(guard_count);
     diagnostics_writer.write(diagnostics);
     ++answered;
@@ -99,8 +109,7 @@ struct ControllerNode::Impl {
   std::optional<trajectory::Plan> plan;
   bool ready = false;
   std::optional<PlantState> pending_state;
-  TorqueCommand torque;
-  LawDiagnostics law_diag;
+  LawOutput out;
   JointCommand command;
   ControllerDiagnostics diagnostics;
   std::uint64_t guard_count = 0;
@@ -133,8 +142,8 @@ int ControllerNode::run() {
     impl.ready = true;
     impl.answer_pending();
   }
-  spdlog::info("law {} (b_b = {}), K_v = {}, K_p = {}: answering plant states", law_name(impl.options.law),
-               impl.options.gains.b_b, impl.options.gains.K_v, impl.options.gains.K_p);
+  spdlog::info("law {} (b_b = {}): answering plant states{}", law_name(impl.options.law), impl.diagnostics.b_b(),
+               impl.options.params.friction.valid ? " (with the identified friction model)" : "");
   Shutdown::wait();
   // Every reliable reader (plant, logger) gets what was written before this process goes away.
   impl.command_writer.wait_for_acknowledgments(std::chrono::seconds(3));

@@ -2,6 +2,7 @@
 #include "trep/components/app.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/controller_node.hpp"
+#include "trep/controller/friction_model.hpp"
 
 int main(int argc, char** argv) {
   trep::Shutdown::install();
@@ -9,7 +10,11 @@ int main(int argc, char** argv) {
   trep::CommonOptions common;
   trep::add_common_options(app, common);
   std::string law = "pivs";
-  app.add_option("--law", law, "control law: pivs (b_b from the model) or pinv (b_b = 0)");
+  app.add_option("--law", law, "control law: pivs (default), pinv (b_b = 0), pivs_velocity, scvs, pivs_sr");
+  std::string friction_file;
+  app.add_option("--friction", friction_file,
+                 "identified joint friction model (YAML viscous_n_m_s_rad: [3]) for pivs_sr's feed-forward")
+      ->check(CLI::ExistingFile);
   int command_readers = 1, diagnostics_readers = 0;
   double start_timeout_s = 30;
   app.add_option("--command-readers", command_readers,
@@ -25,7 +30,8 @@ int main(int argc, char** argv) {
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::controller::ControllerNodeOptions options;
     options.law = trep::controller::parse_law(law);
-    options.gains = {model.gains.K_v, model.gains.K_p, trep::controller::law_b_b(options.law, model.gains)};
+    options.params = trep::controller::law_params(model);
+    if (!friction_file.empty()) options.params.friction = trep::controller::load_friction_model(friction_file);
     options.command_readers = command_readers;
     options.diagnostics_readers = diagnostics_readers;
     options.start_timeout_s = start_timeout_s;

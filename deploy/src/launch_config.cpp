@@ -17,7 +17,7 @@ std::string resolve(const std::string& path, const std::string& root) {
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
   doc.expect_only({"model", "qos", "domain_id", "clock", "plant", "output_dir", "start_timeout_s", "run_timeout_s",
-                   "trajectory", "runs", "logger", "plots"});
+                   "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
@@ -43,18 +43,46 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (l.has("config")) c.logger_config = resolve(l["config"].as_string(), root);
   }
   c.plots = doc.get_bool("plots", true);
+  if (doc.has("plot_runs")) {
+    const config::Node p = doc["plot_runs"];
+    for (std::size_t i = 0; i < p.size(); ++i) c.plot_runs.push_back(p.at(i).as_string());
+  }
+  if (doc.has("friction_identification")) {
+    const config::Node f = doc["friction_identification"];
+    f.expect_only({"from_run"});
+    c.identify_friction_from = f["from_run"].as_string();
+    if (!c.logger) f.fail("needs the logger (logger.enabled: true)");
+  }
   const config::Node runs = doc["runs"];
   if (!runs.is_sequence() || runs.size() == 0) runs.fail("expected a non-empty list of runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const config::Node r = runs.at(i);
-    r.expect_only({"law"});
-    RunSpec spec{r["law"].as_string()};
+    r.expect_only({"law", "name", "friction", "friction_scale"});
+    RunSpec spec;
+    spec.law = r["law"].as_string();
+    spec.name = r.get_string("name", spec.law);
+    spec.friction = r.get_string("friction", "");
+    if (r.has("friction_scale")) spec.friction_scale = r["friction_scale"].as_positive();
     try {
       controller::parse_law(spec.law);
     } catch (const std::invalid_argument& e) {
       r["law"].fail(e.what());
     }
+    for (const RunSpec& earlier : c.runs)
+      if (earlier.name == spec.name) r["name"].fail("'" + spec.name + "' names an earlier run too");
+    if (spec.friction == "identified") {
+      bool identified_before = false;
+      for (const RunSpec& earlier : c.runs) identified_before = identified_before || earlier.name == c.identify_friction_from;
+      if (!identified_before) r["friction"].fail("'identified' needs friction_identification.from_run naming an earlier run");
+    } else if (!spec.friction.empty()) {
+      spec.friction = resolve(spec.friction, root);
+    }
     c.runs.push_back(spec);
+  }
+  for (std::size_t i = 0; i < c.plot_runs.size(); ++i) {
+    bool known = false;
+    for (const RunSpec& r : c.runs) known = known || r.name == c.plot_runs[i];
+    if (!known) doc["plot_runs"].at(i).fail("'" + c.plot_runs[i] + "' is not the name of a run");
   }
   return c;
 }

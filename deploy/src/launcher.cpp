@@ -5,6 +5,7 @@
 #include <trepPubSubTypes.h>
 
 #include <csignal>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/controller/friction_model.hpp"
 #include "trep/logger/log_tools.hpp"
 #include "trep/model/model.hpp"
 
@@ -130,7 +132,8 @@ struct RunResult {
   std::string log_file;      // empty without the logger
 };
 
-RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run) {
+RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
+                   const std::string& friction_file) {
   dds::DdsOptions dds_options{config.domain_id, config.qos_file};
   Monitor monitor(dds_options);
   const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}};
@@ -147,7 +150,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   RunResult result;
   const int logger_readers = config.logger ? 1 : 0;
   if (config.logger) {
-    result.log_file = (std::filesystem::path(config.output_dir) / (run.law + ".mcap")).string();
+    result.log_file = (std::filesystem::path(config.output_dir) / (run.name + ".mcap")).string();
     std::vector<std::string> args = {"--out", result.log_file};
     if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
     // Started first and stopped last, so it records the whole run.
@@ -157,11 +160,11 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
   graph.start("trajectory", command("trajectory/trep_trajectory", trajectory_args), env);
-  graph.start("controller",
-              command("controller/trep_controller",
-                      {"--law", run.law, "--command-readers", std::to_string(1 + logger_readers), "--diagnostics-readers",
-                       std::to_string(1 + logger_readers), "--start-timeout", fmt::format("{}", config.start_timeout_s)}),
-              env);
+  std::vector<std::string> controller_args = {
+      "--law", run.law, "--command-readers", std::to_string(1 + logger_readers), "--diagnostics-readers",
+      std::to_string(1 + logger_readers), "--start-timeout", fmt::format("{}", config.start_timeout_s)};
+  if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
+  graph.start("controller", command("controller/trep_controller", controller_args), env);
   supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
     graph.check();
     return monitor.graph_matched();
@@ -183,14 +186,27 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(steps); });
   const std::vector<std::string> unclean = graph.stop_all();
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
-  spdlog::info("{}: {} periods in {:.2f} s wall", run.law, steps, wall_s);
+  spdlog::info("{}: {} periods in {:.2f} s wall", run.name, steps, wall_s);
   result.live = compute_metrics(monitor.samples(steps), model.circle.duration_s);
   return result;
 }
 
+// The friction model file a run's controller loads ("" for none), scaled into the output folder.
+std::string friction_file_for(const RunSpec& run, const std::string& identified_file, const std::string& output_dir) {
+  if (run.friction.empty()) return "";
+  const std::string source = run.friction == "identified" ? identified_file : run.friction;
+  if (run.friction_scale == 1.0) return source;
+  const controller::FrictionModel base = controller::load_friction_model(source);
+  const std::string scaled = (std::filesystem::path(output_dir) / ("friction_" + run.name + ".yaml")).string();
+  const model::Vec3 d = base.viscous_n_m_s_rad * run.friction_scale;
+  std::ofstream(scaled) << fmt::format("# {} scaled by {}\nviscous_n_m_s_rad: [{:.17g}, {:.17g}, {:.17g}]\n", source,
+                                       run.friction_scale, d[0], d[1], d[2]);
+  return scaled;
+}
+
 void print_summary(const std::string& law, const RunMetrics& m) {
   std::printf(
-      "%-6s max|x_b| %.3f mm | hold RMS x_b %.4f mm (max %.4f mm) | max tip error %.3f mm | final %.4f mm | "
+      "%-14s max|x_b| %.3f mm | hold RMS x_b %.4f mm (max %.4f mm) | max tip error %.3f mm | final %.4f mm | "
       "min det(JJ^T) %.3e m^4 at %.3f s | max|tau| [%.2f %.2f %.2f] N m\n",
       law.c_str(), m.max_abs_base_x_m * 1e3, m.hold_rms_base_x_m * 1e3, m.hold_max_abs_base_x_m * 1e3,
       m.max_tip_error_m * 1e3, m.final_tip_error_m * 1e3, m.min_det_jjt, m.t_min_det_jjt_s, m.max_abs_tau_nm[0],
@@ -205,34 +221,49 @@ int launch(const LaunchConfig& config) {
   std::filesystem::create_directories(config.output_dir);
   std::vector<std::pair<std::string, RunMetrics>> results;
   std::vector<logger::RunLog> logs;
+  const std::string identified_file = (std::filesystem::path(config.output_dir) / "friction.yaml").string();
   for (const RunSpec& run : config.runs) {
-    spdlog::info("run '{}': domain {}, clock {}", run.law, config.domain_id, config.clock);
+    spdlog::info("run '{}' ({}): domain {}, clock {}", run.name, run.law, config.domain_id, config.clock);
     try {
-      const RunResult r = run_once(config, model, run);
+      const std::string friction = friction_file_for(run, identified_file, config.output_dir);
+      const RunResult r = run_once(config, model, run, friction);
       RunMetrics metrics = r.live;
       if (!r.log_file.empty()) {
         // metrics.json comes from the log; it must agree with what the launcher saw live.
         logs.push_back(logger::load_run(r.log_file));
         metrics = logger::metrics_of(logs.back());
-        if (metrics_json({{run.law, metrics}}) != metrics_json({{run.law, r.live}}))
+        if (metrics_json({{run.name, metrics}}) != metrics_json({{run.name, r.live}}))
           throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
+        if (run.name == config.identify_friction_from) {
+          const logger::FrictionFit fit = logger::identify_friction(logs.back(), model.params);
+          std::ofstream(identified_file) << logger::friction_yaml(fit, r.log_file);
+          std::printf("friction identified from %s: [%.5f %.5f %.5f] N m s/rad -> %s\n", r.log_file.c_str(),
+                      fit.viscous_n_m_s_rad[0], fit.viscous_n_m_s_rad[1], fit.viscous_n_m_s_rad[2],
+                      identified_file.c_str());
+        }
       }
-      results.emplace_back(run.law, metrics);
+      results.emplace_back(run.name, metrics);
     } catch (const RunInterrupted&) {
       spdlog::warn("interrupted: the graph was stopped");
       return 130;
     } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("run '{}': {}", run.law, e.what()));
+      throw std::runtime_error(fmt::format("run '{}': {}", run.name, e.what()));
     }
-    print_summary(run.law, results.back().second);
+    print_summary(run.name, results.back().second);
   }
   const std::string path = (std::filesystem::path(config.output_dir) / "metrics.json").string();
   std::ofstream out(path);
   out << metrics_json(results);
   if (!out) throw std::runtime_error("cannot write " + path);
   std::printf("metrics written to %s\n", path.c_str());
-  if (config.plots && !logs.empty()) {
-    const std::vector<std::string> panels = logger::plot_runs(logs, model.params, config.output_dir);
+  std::vector<logger::RunLog> plotted;
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    const std::string& name = config.runs[i].name;
+    if (config.plot_runs.empty() || std::find(config.plot_runs.begin(), config.plot_runs.end(), name) != config.plot_runs.end())
+      plotted.push_back(logs[i]);
+  }
+  if (config.plots && !plotted.empty()) {
+    const std::vector<std::string> panels = logger::plot_runs(plotted, model.params, config.output_dir);
     std::printf("Fig. 6 panels: %s\n", fmt::format("{}", fmt::join(panels, ", ")).c_str());
   }
   return 0;

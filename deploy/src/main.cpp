@@ -41,7 +41,9 @@ int main(int argc, char** argv) {
     if (!output_dir.empty()) config.output_dir = std::filesystem::absolute(output_dir).string();
     if (!law.empty()) {
       trep::controller::parse_law(law);
-      config.runs = {trep::deploy::RunSpec{law}};
+      trep::deploy::RunSpec run;
+      run.law = run.name = law;
+      config.runs = {run};
     }
     if (!clock.empty()) {
       if (clock != "lockstep" && clock != "realtime")

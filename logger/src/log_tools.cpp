@@ -46,8 +46,8 @@ deploy::RunSample run_sample(const ControllerDiagnostics& d) {
   r.base_x_m = d.base_x_m();
   r.tip_error_m = std::hypot(d.tip_error()[0], d.tip_error()[1]);
   r.det_jjt = d.det_jjt();
-  r.tau_nm = d.tau();
-  r.qdd_rad_s2 = d.qdd_ref();
+  r.tau_nm = d.tau_applied();  // what the actuators delivered (the servo's torque in velocity mode)
+  r.qdd_rad_s2 = d.ddq();  // the plant's, whatever the law's mode
   return r;
 }
 
@@ -89,6 +89,43 @@ deploy::RunMetrics metrics_of(const RunLog& run) {
   samples.reserve(run.diagnostics.size());
   for (const ControllerDiagnostics& d : run.diagnostics) samples.push_back(run_sample(d));
   return deploy::compute_metrics(samples, run.motion_end_s);
+}
+
+FrictionFit identify_friction(const RunLog& run, const model::ModelParams& params) {
+  // Normal equations per joint: d_i = sum(r_i q'_i) / sum(q'_i^2).
+  model::Vec3 rq = model::Vec3::Zero(), qq = model::Vec3::Zero(), rr = model::Vec3::Zero();
+  FrictionFit fit;
+  for (std::size_t k = 1; k < run.states.size(); ++k) {
+    const PlantState& s = run.states[k];
+    if (s.seq() != run.states[k - 1].seq() + 1) continue;  // tau_applied belongs to the period before
+    const model::Vec3 q(s.q()[0], s.q()[1], s.q()[2]), dq(s.dq()[0], s.dq()[1], s.dq()[2]);
+    const model::Vec3 ddq(s.ddq()[0], s.ddq()[1], s.ddq()[2]);
+    const model::Vec3 tau(s.tau_applied()[0], s.tau_applied()[1], s.tau_applied()[2]);
+    model::Dynamics d;
+    model::compute_dynamics(params, q, dq, d);
+    const model::Vec3 residual = tau - d.H_m * ddq - d.H_bm.transpose() * s.base_ddx_m_s2() - d.c_m;
+    rq += residual.cwiseProduct(dq);
+    qq += dq.cwiseProduct(dq);
+    rr += residual.cwiseProduct(residual);
+    ++fit.samples;
+  }
+  constexpr double kMinExcitation_rad2_s = 1e-3;  // sum of q'^2 dt needed per joint
+  const double dt = run.states.size() > 1 ? run.states[1].stamp_s() - run.states[0].stamp_s() : 0.0;
+  for (int j = 0; j < 3; ++j) {
+    if (!(qq[j] * dt > kMinExcitation_rad2_s))
+      throw std::runtime_error(fmt::format("{}: joint {} hardly moves: no friction to identify", run.path, j + 1));
+    fit.viscous_n_m_s_rad[j] = rq[j] / qq[j];
+    fit.r_squared[j] = rr[j] > 0 ? fit.viscous_n_m_s_rad[j] * rq[j] / rr[j] : 1.0;
+  }
+  return fit;
+}
+
+std::string friction_yaml(const FrictionFit& fit, const std::string& source) {
+  return fmt::format(
+      "# Joint viscous friction identified from {} ({} periods; R^2 {:.4f} {:.4f} {:.4f})\n"
+      "viscous_n_m_s_rad: [{:.17g}, {:.17g}, {:.17g}]\n",
+      source, fit.samples, fit.r_squared[0], fit.r_squared[1], fit.r_squared[2], fit.viscous_n_m_s_rad[0],
+      fit.viscous_n_m_s_rad[1], fit.viscous_n_m_s_rad[2]);
 }
 
 void export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
@@ -176,13 +213,7 @@ std::string write_series(const RunLog& run, const model::ModelParams& params, co
     const auto it = state_by_seq.find(d.seq());
     if (it == state_by_seq.end()) continue;
     const PlantState& s = *it->second;
-    // Joint accelerations from the measured rates (central differences where both neighbours exist).
-    model::Vec3 qdd = model::Vec3::Constant(std::nan(""));
-    const auto prev = state_by_seq.find(d.seq() - 1), next = state_by_seq.find(d.seq() + 1);
-    if (d.seq() > 0 && prev != state_by_seq.end() && next != state_by_seq.end()) {
-      const double dt = next->second->stamp_s() - prev->second->stamp_s();
-      for (int j = 0; j < 3; ++j) qdd[j] = (next->second->dq()[j] - prev->second->dq()[j]) / dt;
-    }
+    const std::array<double, 3>& qdd = s.ddq();  // the plant's joint accelerations
     const model::Vec3 q(s.q()[0], s.q()[1], s.q()[2]);
     const model::Vec2 com = model::com_position(params, s.base_x_m(), q);
     out << fmt::format("{:.6f}\t{:.6f}\t{:.6f}\t{:.6f}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.8f}\t{:.8f}\t{:.8f}\t{:.8f}\n",

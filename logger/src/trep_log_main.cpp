@@ -89,6 +89,11 @@ int main(int argc, char** argv) {
   plot_cmd->add_option("--out", out, "folder for the PNG files (default: the first file's folder)");
   plot_cmd->add_option("--model", model_file, "model YAML for the centre-of-mass path (default: model/trep_r.yaml)");
 
+  auto* friction_cmd = app.add_subcommand("friction", "identify the joint viscous friction from a logged run");
+  friction_cmd->add_option("FILE", file, "MCAP file of a run")->required();
+  friction_cmd->add_option("--out", out, "friction model YAML for trep_controller --friction (default: standard output)");
+  friction_cmd->add_option("--model", model_file, "model YAML (its inertia; default: model/trep_r.yaml)");
+
   auto* recover_cmd = app.add_subcommand("recover", "rewrite a truncated log (e.g. NAME.mcap.active) as a complete file");
   recover_cmd->add_option("FILE", file, "truncated MCAP file")->required();
   recover_cmd->add_option("--out", out, "output (default: FILE without .active, or FILE.recovered.mcap)");
@@ -118,6 +123,18 @@ int main(int argc, char** argv) {
       const model::TrepModel model = model::load_model(model_file);
       for (const std::string& png : logger::plot_runs(runs, model.params, dir.empty() ? "." : dir))
         std::printf("%s\n", png.c_str());
+      return 0;
+    }
+    if (*friction_cmd) {
+      const logger::RunLog run = logger::load_run(file);
+      require_complete(file, run.info);
+      const logger::FrictionFit fit = logger::identify_friction(run, model::load_model(model_file).params);
+      const std::string text = logger::friction_yaml(fit, file);
+      if (out.empty()) {
+        std::fputs(text.c_str(), stdout);
+      } else {
+        std::ofstream(out) << text;
+      }
       return 0;
     }
     if (*recover_cmd) {

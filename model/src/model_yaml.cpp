@@ -18,7 +18,7 @@ Vec3 deg_to_rad(const Vec3& deg) { return deg * (M_PI / 180.0); }
 TrepModel load_model(const std::string& path) {
   const config::Node root = config::Node::load_file(path);
   root.expect_only({"links", "base", "joint_friction_n_m_s_rad", "limits", "initial_state", "scenario",
-                    "controller"});
+                    "controller", "controller_velocity", "velocity_servo", "controller_scvs", "controller_pivs_sr"});
   TrepModel m;
   const config::Node links = root["links"];
   if (links.size() != 3) links.fail("expected 3 links");
@@ -72,6 +72,37 @@ TrepModel load_model(const std::string& path) {
   m.gains.K_v = gains["K_v"].as_nonnegative();
   m.gains.K_p = gains["K_p"].as_nonnegative();
   m.gains.b_b = gains["b_b"].as_double();
+
+  const config::Node velocity = root["controller_velocity"];
+  velocity.expect_only({"K_p", "b_b"});
+  m.velocity_gains.K_p = velocity["K_p"].as_nonnegative();
+  m.velocity_gains.b_b = velocity["b_b"].as_double();
+
+  const config::Node servo = root["velocity_servo"];
+  servo.expect_only({"kp_n_m_s_rad", "ki_n_m_rad", "rate_hz"});
+  m.velocity_servo.kp_n_m_s_rad = vec3(servo["kp_n_m_s_rad"]);
+  m.velocity_servo.ki_n_m_rad = vec3(servo["ki_n_m_rad"]);
+  if ((m.velocity_servo.kp_n_m_s_rad.array() <= 0).any()) servo["kp_n_m_s_rad"].fail("must be > 0");
+  if ((m.velocity_servo.ki_n_m_rad.array() < 0).any()) servo["ki_n_m_rad"].fail("must be >= 0");
+  m.velocity_servo.rate_hz = servo["rate_hz"].as_positive();
+  // The servo samples an integer number of times per control period.
+  const double samples_per_period = m.velocity_servo.rate_hz * m.control_period_s;
+  if (samples_per_period < 1 || std::abs(samples_per_period - std::round(samples_per_period)) > 1e-9)
+    servo["rate_hz"].fail("must be an integer multiple of 1 / scenario.control_period_s");
+
+  const config::Node scvs = root["controller_scvs"];
+  scvs.expect_only({"G_b_kg_s", "det_switch_kg_m3", "b_m_near_1_kg_m3", "b_b_near_1_kg_m3"});
+  m.scvs.G_b_kg_s = scvs["G_b_kg_s"].as_nonnegative();
+  m.scvs.det_switch_kg_m3 = scvs["det_switch_kg_m3"].as_positive();
+  m.scvs.b_m_near_1_kg_m3 = scvs["b_m_near_1_kg_m3"].as_positive();
+  m.scvs.b_b_near_1_kg_m3 = scvs["b_b_near_1_kg_m3"].as_positive();
+
+  const config::Node sr = root["controller_pivs_sr"];
+  sr.expect_only({"k_n_1_s", "damp_toward_vibration_rate", "dls_sigma_threshold_m", "dls_lambda_max_m"});
+  m.pivs_sr.k_n_1_s = sr["k_n_1_s"].as_nonnegative();
+  m.pivs_sr.damp_toward_vibration_rate = sr["damp_toward_vibration_rate"].as_bool();
+  m.pivs_sr.dls_sigma_threshold_m = sr["dls_sigma_threshold_m"].as_nonnegative();
+  m.pivs_sr.dls_lambda_max_m = sr["dls_lambda_max_m"].as_nonnegative();
   return m;
 }
 

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     options.clock = trep::plant_sim::parse_clock_mode(clock);
     options.initial = model.initial_state;
+    options.sim.velocity_servo = model.velocity_servo;
     if (app.count("--base-x0")) options.initial.base_x_m = base_x0;
     return trep::plant_sim::run_plant_node(model, options, common.dds());
   });

@@ -68,7 +68,9 @@ class PlantLoop {
     msg_.seq(k_);
     msg_.stamp_s(plant_.time_s());
     convert::fill_plant_state(plant_.state(), msg_);
-    msg_.base_ddx_m_s2(plant_.base_acceleration_m_s2());
+    const model::Vec4 ddz = plant_.generalized_acceleration();
+    msg_.base_ddx_m_s2(ddz[0]);
+    msg_.ddq({ddz[1], ddz[2], ddz[3]});
     msg_.tau_applied(convert::to_array(tau_applied_));
     msg_.torque_limited(torque_limited_);
     msg_.late_commands(late_);
@@ -80,16 +82,17 @@ class PlantLoop {
     if (cmd == nullptr) {
       ++late_;
     } else {
-      if (cmd->mode() != COMMAND_TORQUE)
-        throw std::runtime_error(fmt::format("command {}: velocity mode is not supported by plant_sim", k_));
-      const model::Vec3 tau = convert::to_vec3(cmd->tau());
-      if (tau.allFinite()) {
-        tau_held_ = tau;
+      const model::Vec3 value = convert::to_vec3(cmd->mode() == COMMAND_VELOCITY ? cmd->dq_ref() : cmd->tau());
+      if (value.allFinite()) {
+        velocity_mode_ = cmd->mode() == COMMAND_VELOCITY;
+        (velocity_mode_ ? dq_ref_held_ : tau_held_) = value;
       } else {
-        spdlog::warn("command {}: non-finite torque ignored, previous torque held", k_);
+        spdlog::warn("command {}: non-finite {} ignored, previous command held", k_,
+                     cmd->mode() == COMMAND_VELOCITY ? "joint rate" : "torque");
       }
     }
-    tau_applied_ = plant_.step(tau_held_, period_s_);
+    // Velocity commands go through the plant's joint rate servo (the real TREP-R is velocity-servoed).
+    tau_applied_ = velocity_mode_ ? plant_.step_velocity(dq_ref_held_, period_s_) : plant_.step(tau_held_, period_s_);
     torque_limited_ = plant_.last_torque_limited();
     if (torque_limited_) ++limited_periods_;
     ++k_;
@@ -108,6 +111,8 @@ class PlantLoop {
   dds::Writer<PlantState, PlantStatePubSubType>& writer_;
   PlantState msg_;
   model::Vec3 tau_held_ = model::Vec3::Zero();
+  model::Vec3 dq_ref_held_ = model::Vec3::Zero();
+  bool velocity_mode_ = false;
   model::Vec3 tau_applied_ = model::Vec3::Zero();
   bool torque_limited_ = false;
   std::uint64_t k_ = 0, late_ = 0, limited_periods_ = 0;

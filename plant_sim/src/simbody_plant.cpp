@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -36,6 +37,35 @@ SimTK::Body::Rigid cart_body(double mass_kg) {
 
 }  // namespace
 
+JointRateServo::JointRateServo(const model::VelocityServoGains& gains, const model::Vec3& tau_limit_nm)
+    : gains_(gains), tau_limit_nm_(tau_limit_nm) {}
+
+int JointRateServo::samples_per_period(double dt_s) const {
+  const double samples = gains_.rate_hz * dt_s;
+  const double rounded = std::round(samples);
+  if (!(rounded >= 1) || std::abs(samples - rounded) > 1e-9)
+    throw std::invalid_argument("JointRateServo: rate_hz " + std::to_string(gains_.rate_hz) + " times dt " +
+                                std::to_string(dt_s) + " s is not a positive whole number of samples");
+  return static_cast<int>(rounded);
+}
+
+model::Vec3 JointRateServo::update(const model::Vec3& dq_ref_rad_s, const model::Vec3& dq_rad_s, double h_s) {
+  const model::Vec3 error = dq_ref_rad_s - dq_rad_s;
+  const model::Vec3 integral = integral_rad_ + h_s * error;
+  model::Vec3 tau = gains_.kp_n_m_s_rad.cwiseProduct(error) + gains_.ki_n_m_rad.cwiseProduct(integral);
+  last_limited_ = false;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(tau[i]) > tau_limit_nm_[i]) {
+      const bool winds_up = error[i] * tau[i] > 0;  // integrating would push further into the limit
+      tau[i] = std::copysign(tau_limit_nm_[i], tau[i]);
+      last_limited_ = true;
+      if (winds_up) continue;
+    }
+    integral_rad_[i] = integral[i];
+  }
+  return tau;
+}
+
 struct SimbodyPlant::Impl {
   Impl(const model::ModelParams& p, const PlantOptions& o);
 
@@ -44,6 +74,8 @@ struct SimbodyPlant::Impl {
     system.realize(state(), stage);
     return state();
   }
+  // Holds tau_nm on the joints and integrates exactly to t_next_s.
+  void advance(const model::Vec3& tau_nm, double t_next_s);
 
   model::ModelParams params;
   PlantOptions options;
@@ -54,8 +86,24 @@ struct SimbodyPlant::Impl {
   SimTK::MobilizedBody::Slider cart;
   std::array<SimTK::MobilizedBody::Pin, 3> links;
   std::unique_ptr<SimTK::Integrator> integrator;
+  JointRateServo servo;
   bool last_limited = false;
 };
+
+void SimbodyPlant::Impl::advance(const model::Vec3& tau_nm, double t_next_s) {
+  SimTK::State& s = integrator->updAdvancedState();
+  SimTK::Vector f(kNumMobilities, 0.0);
+  for (int i = 0; i < 3; ++i) f[i + 1] = tau_nm[i];
+  held_forces.setAllMobilityForces(s, f);
+  // Only a discrete force changed: keep the step-size history (much cheaper than initialize()).
+  integrator->reinitialize(SimTK::Stage::Dynamics, false);
+  // The scheduled event time makes the integrator stop exactly on the boundary, not interpolate.
+  for (int calls = 0; integrator->getAdvancedTime() < t_next_s; ++calls) {
+    if (calls == kMaxStepCallsPerPeriod)
+      throw std::runtime_error("SimbodyPlant::step: integrator did not reach t = " + std::to_string(t_next_s));
+    integrator->stepTo(t_next_s, t_next_s);
+  }
+}
 
 SimbodyPlant::Impl::Impl(const model::ModelParams& p, const PlantOptions& o)
     : params(p),
@@ -93,6 +141,8 @@ SimbodyPlant::Impl::Impl(const model::ModelParams& p, const PlantOptions& o)
     if (links[i].getFirstUIndex(s) != i + 1 || links[i].getFirstQIndex(s) != i + 1)
       throw std::logic_error("SimbodyPlant: unexpected mobility layout");
 
+  const double no_limit = std::numeric_limits<double>::infinity();
+  servo = JointRateServo(o.velocity_servo, o.torque_limits ? p.limits.tau_nm : model::Vec3::Constant(no_limit));
   integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
   integrator->setAccuracy(o.integrator_accuracy);
   integrator->initialize(s);
@@ -118,6 +168,7 @@ void SimbodyPlant::reset(const model::RobotState& initial, double t0_s) {
     for (const auto& link : m.links) link.lock(s, SimTK::Motion::Position);
   m.held_forces.setAllMobilityForces(s, SimTK::Vector(kNumMobilities, 0.0));
   m.integrator->initialize(s);
+  m.servo.reset();
   m.last_limited = false;
 }
 
@@ -161,21 +212,28 @@ model::Vec3 SimbodyPlant::step(const model::Vec3& tau_nm, double dt_s) {
     }
   }
 
-  SimTK::State& s = m.integrator->updAdvancedState();
-  SimTK::Vector f(kNumMobilities, 0.0);
-  for (int i = 0; i < 3; ++i) f[i + 1] = applied[i];
-  m.held_forces.setAllMobilityForces(s, f);
-  // Only a discrete force changed: keep the step-size history (much cheaper than initialize()).
-  m.integrator->reinitialize(SimTK::Stage::Dynamics, false);
-
-  const double t_next_s = s.getTime() + dt_s;
-  // The scheduled event time makes the integrator stop exactly on the boundary, not interpolate.
-  for (int calls = 0; m.integrator->getAdvancedTime() < t_next_s; ++calls) {
-    if (calls == kMaxStepCallsPerPeriod)
-      throw std::runtime_error("SimbodyPlant::step: integrator did not reach t = " + std::to_string(t_next_s));
-    m.integrator->stepTo(t_next_s, t_next_s);
-  }
+  m.servo.reset();  // the controller drives the torques now: a later velocity mode starts afresh
+  m.advance(applied, m.integrator->getAdvancedTime() + dt_s);
   return applied;
+}
+
+model::Vec3 SimbodyPlant::step_velocity(const model::Vec3& dq_ref_rad_s, double dt_s) {
+  Impl& m = *impl_;
+  if (!dq_ref_rad_s.allFinite()) throw std::invalid_argument("SimbodyPlant::step_velocity: non-finite dq_ref");
+  if (!(dt_s > 0) || !std::isfinite(dt_s)) throw std::invalid_argument("SimbodyPlant::step_velocity: dt_s must be > 0");
+  const int samples = m.servo.samples_per_period(dt_s);
+  const double t0_s = m.integrator->getAdvancedTime();
+  model::Vec3 tau_sum = model::Vec3::Zero();
+  m.last_limited = false;
+  for (int k = 1; k <= samples; ++k) {
+    const SimTK::Vector& u = m.integrator->getAdvancedState().getU();
+    const model::Vec3 tau = m.servo.update(dq_ref_rad_s, model::Vec3(u[1], u[2], u[3]), dt_s / samples);
+    m.last_limited = m.last_limited || m.servo.last_limited();
+    tau_sum += tau;
+    // The last sample ends exactly where a torque step of dt_s would.
+    m.advance(tau, k == samples ? t0_s + dt_s : t0_s + dt_s * k / samples);
+  }
+  return tau_sum / samples;
 }
 
 bool SimbodyPlant::last_torque_limited() const { return impl_->last_limited; }

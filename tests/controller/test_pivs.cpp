@@ -24,8 +24,8 @@ struct ClosedLoopResult {
 };
 
 // Runs the law against the analytic plant; x_b'' is measured at the start of each period.
-ClosedLoopResult run_closed_loop(test_support::AnalyticPlant plant, const PivsGains& gains, const trajectory::Plan& plan,
-                                 double duration_s) {
+ClosedLoopResult run_closed_loop(test_support::AnalyticPlant plant, const PivsGains& gains,
+                                 const trajectory::Plan& plan, double duration_s) {
   const model::TrepModel& m = trep_model();
   const double dt = m.control_period_s;
   const int steps = static_cast<int>(std::lround(duration_s / dt));
@@ -59,6 +59,9 @@ test_support::AnalyticPlant plant_at_start(bool friction) {
 }
 
 PivsGains pivs_gains(double b_b) { return {trep_model().gains.K_v, trep_model().gains.K_p, b_b}; }
+
+// A reference at rest at x (explicit zeros: a braced {} Eigen member would be left uninitialized).
+controller::TaskReference hold_at(const model::Vec2& x) { return {x, model::Vec2::Zero(), model::Vec2::Zero()}; }
 
 }  // namespace
 
@@ -96,7 +99,7 @@ TEST(Pivs, SignConventionGivesPositiveAddedDamping) {
   controller::TorqueCommand cmd;
   controller::LawDiagnostics diag;
   const model::Vec2 tip = model::tip_position(m.params, 0, m.initial_state.q);
-  controller::pivs_torque(m.params, pivs_gains(m.gains.b_b), m.initial_state, 0.0, {tip, {}, {}}, cmd, diag);
+  controller::pivs_torque(m.params, pivs_gains(m.gains.b_b), m.initial_state, 0.0, hold_at(tip), cmd, diag);
   EXPECT_GT(diag.added_damping_kg_s, 0.0);
   EXPECT_FALSE(diag.damping_nonpositive);
   EXPECT_NEAR(diag.det_jvs, -diag.added_damping_kg_s / m.gains.b_b, 1e-15);
@@ -111,9 +114,9 @@ TEST(Pivs, ZeroBbIsPlainPseudoinverse) {
   controller::TorqueCommand cmd;
   controller::LawDiagnostics diag;
   const model::Vec2 tip = model::tip_position(m.params, 0, s.q);
-  controller::pivs_torque(m.params, pivs_gains(0.0), s, 0.0, {tip + model::Vec2(0.001, 0), {}, {}}, cmd, diag);
+  controller::pivs_torque(m.params, pivs_gains(0.0), s, 0.0, hold_at(tip + model::Vec2(0.001, 0)), cmd, diag);
   EXPECT_NEAR(cmd.qdd_ref.dot(diag.null_space_dir), 0.0, 1e-9);
-  controller::pivs_torque(m.params, pivs_gains(m.gains.b_b), s, 0.0, {tip + model::Vec2(0.001, 0), {}, {}}, cmd, diag);
+  controller::pivs_torque(m.params, pivs_gains(m.gains.b_b), s, 0.0, hold_at(tip + model::Vec2(0.001, 0)), cmd, diag);
   EXPECT_GT(std::abs(cmd.qdd_ref.dot(diag.null_space_dir)), 1e-6);
 }
 
@@ -135,7 +138,7 @@ TEST(Pivs, TorqueSaturatesAtModelLimits) {
   controller::LawDiagnostics diag;
   const model::Vec2 tip = model::tip_position(m.params, 0, m.initial_state.q);
   // A 10 cm step asks for far more than the limits allow.
-  controller::pivs_torque(m.params, pivs_gains(m.gains.b_b), m.initial_state, 0.0, {tip + model::Vec2(0.1, 0), {}, {}},
+  controller::pivs_torque(m.params, pivs_gains(m.gains.b_b), m.initial_state, 0.0, hold_at(tip + model::Vec2(0.1, 0)),
                           cmd, diag);
   EXPECT_TRUE(diag.torque_saturated);
   EXPECT_TRUE((cmd.tau.cwiseAbs().array() <= m.params.limits.tau_nm.array()).all());

@@ -46,6 +46,16 @@ TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
     EXPECT_GT(law->at("max_tip_error_m").get<double>(), 1e-4);
     for (int j = 0; j < 3; ++j) EXPECT_LT(law->at("max_abs_tau_nm")[j].get<double>(), 3.0);
   }
+  // Every law of the config ran through the graph.
+  for (const char* law : {"pivs_velocity", "scvs", "pivs_sr"}) EXPECT_TRUE(metrics.contains(law)) << law;
+  // pivs_sr (identified friction) is no worse than pivs on the reference scenario.
+  const json& sr = metrics.at("pivs_sr");
+  EXPECT_LE(sr.at("hold_rms_base_x_m").get<double>(), pivs.at("hold_rms_base_x_m").get<double>());
+  EXPECT_LE(sr.at("max_tip_error_m").get<double>(), pivs.at("max_tip_error_m").get<double>());
+  EXPECT_LE(sr.at("max_abs_base_x_m").get<double>(), pivs.at("max_abs_base_x_m").get<double>());
+  // The velocity law through the plant's servo also suppresses the hold vibration.
+  EXPECT_LE(metrics.at("pivs_velocity").at("hold_rms_base_x_m").get<double>(),
+            pinv.at("hold_rms_base_x_m").get<double>() / 3.0);
   // Base displacement in the circle: about 2 mm with PIVS, about 4 mm without.
   EXPECT_GT(pivs.at("max_abs_base_x_m").get<double>(), 1e-3);
   EXPECT_LT(pivs.at("max_abs_base_x_m").get<double>(), 3e-3);

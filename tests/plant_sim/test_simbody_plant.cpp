@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "../support/analytic_plant.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant_sim/simbody_plant.hpp"
 
@@ -211,4 +212,101 @@ TEST(SimbodyPlant, RejectsInvalidStepArguments) {
   EXPECT_THROW(plant.step(Vec3(NAN, 0, 0), kPeriodS), std::invalid_argument);
   EXPECT_THROW(plant.step(Vec3::Zero(), 0.0), std::invalid_argument);
   EXPECT_EQ(plant.time_s(), 0.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Velocity mode: the joint rate servo
+
+namespace {
+PlantOptions with_servo() {
+  PlantOptions o;
+  o.velocity_servo = model().velocity_servo;
+  return o;
+}
+}  // namespace
+
+TEST(SimbodyPlantVelocityServo, StepResponseIsTenTimesFasterThanTheBaseMode) {
+  // Time to 63 % of a joint-rate step, each joint alone from rest at q0 (others told 0): the
+  // servo's bandwidth must be >= 10x the ~3 Hz base mode, i.e. time constant <= 1 / (2 pi 30 Hz).
+  constexpr double kBaseModeHz = 3.0;
+  constexpr double kMaxTimeConstantS = 1.0 / (2 * M_PI * 10 * kBaseModeHz);
+  constexpr double kStepRadS = 0.04;  // small enough to stay below the torque limits (linear response)
+  constexpr double kSampleS = 1e-4;
+  constexpr double kSettledRelative = 0.02;  // within 2 % of the step after 50 ms (PI, base moving)
+  SimbodyPlant plant(params(), with_servo());
+  for (int j = 0; j < 3; ++j) {
+    plant.reset(model().initial_state);
+    Vec3 ref = Vec3::Zero();
+    ref[j] = kStepRadS;
+    double t63_s = -1;
+    for (int k = 0; k < 500; ++k) {
+      plant.step_velocity(ref, kSampleS);
+      if (t63_s < 0 && plant.state().dq[j] >= (1 - std::exp(-1.0)) * kStepRadS) t63_s = plant.time_s();
+      EXPECT_FALSE(plant.last_torque_limited());
+    }
+    ASSERT_GT(t63_s, 0) << "joint " << j;
+    EXPECT_LT(t63_s, kMaxTimeConstantS) << "joint " << j;
+    EXPECT_NEAR(plant.state().dq[j], kStepRadS, kSettledRelative * kStepRadS) << "joint " << j;
+  }
+}
+
+TEST(SimbodyPlantVelocityServo, TorqueIsLimitedWithoutWindup) {
+  SimbodyPlant plant(params(), with_servo());
+  plant.reset(model().initial_state);
+  const Vec3 ref(2.0, -2.0, 2.0);  // far more than the limits can reach in one period
+  const Vec3 tau = plant.step_velocity(ref, kPeriodS);
+  EXPECT_TRUE(plant.last_torque_limited());
+  EXPECT_TRUE((tau.cwiseAbs().array() <= params().limits.tau_nm.array()).all());
+  // Anti-windup: once there, the rates do not overshoot much although the torque sat at its limit.
+  constexpr double kMaxOvershoot = 0.1;
+  double max_ratio = 0;
+  for (int k = 0; k < 300; ++k) {
+    plant.step_velocity(ref, kPeriodS);
+    max_ratio = std::max(max_ratio, (plant.state().dq.cwiseQuotient(ref)).maxCoeff());
+  }
+  EXPECT_LT(max_ratio, 1 + kMaxOvershoot);
+  EXPECT_NEAR(plant.state().dq[0], ref[0], 0.02 * std::abs(ref[0]));
+}
+
+TEST(SimbodyPlantVelocityServo, StepsEndExactlyOnPeriodBoundariesAndRejectBadArguments) {
+  SimbodyPlant plant(params(), with_servo());
+  plant.reset(model().initial_state);
+  double t_s = 0;
+  for (int k = 0; k < 20; ++k) {
+    plant.step_velocity(Vec3(0.1, -0.1, 0.2), kPeriodS);
+    t_s += kPeriodS;
+    ASSERT_EQ(plant.time_s(), t_s);
+  }
+  EXPECT_THROW(plant.step_velocity(Vec3(NAN, 0, 0), kPeriodS), std::invalid_argument);
+  EXPECT_THROW(plant.step_velocity(Vec3::Zero(), 0.0), std::invalid_argument);
+  EXPECT_THROW(plant.step_velocity(Vec3::Zero(), 0.25e-4), std::invalid_argument);  // not whole servo samples
+  EXPECT_EQ(plant.time_s(), t_s);
+  SimbodyPlant no_servo(params(), PlantOptions{});
+  no_servo.reset(model().initial_state);
+  EXPECT_THROW(no_servo.step_velocity(Vec3::Zero(), kPeriodS), std::invalid_argument);
+}
+
+TEST(SimbodyPlantVelocityServo, MatchesTheAnalyticPlantInVelocityMode) {
+  // Same servo object type on both plants: the trajectories agree to the integrators' accuracy.
+  constexpr double kStateTolerance = 1e-9;   // [m, rad, m/s, rad/s] after 0.3 s (measured ~1e-14)
+  constexpr double kTorqueTolerance = 1e-9;  // [N m] per period (measured ~4e-13)
+  SimbodyPlant plant(params(), with_servo());
+  RobotState s0 = model().initial_state;
+  s0.base_x_m = 0.002;
+  plant.reset(s0);
+  trep::test_support::AnalyticPlant analytic;
+  analytic.params = params();
+  analytic.state = s0;
+  analytic.set_velocity_servo(model().velocity_servo);
+  for (int k = 0; k < 300; ++k) {
+    const Vec3 ref(0.5 * std::sin(0.02 * k), -0.4 * std::cos(0.03 * k), 0.3);
+    const Vec3 tau_sim = plant.step_velocity(ref, kPeriodS);
+    const Vec3 tau_analytic = analytic.step_velocity(ref, kPeriodS);
+    ASSERT_LT((tau_sim - tau_analytic).cwiseAbs().maxCoeff(), kTorqueTolerance) << "k " << k;
+  }
+  const RobotState a = analytic.state, b = plant.state();
+  EXPECT_NEAR(a.base_x_m, b.base_x_m, kStateTolerance);
+  EXPECT_NEAR(a.base_dx_m_s, b.base_dx_m_s, kStateTolerance);
+  EXPECT_LT((a.q - b.q).cwiseAbs().maxCoeff(), kStateTolerance);
+  EXPECT_LT((a.dq - b.dq).cwiseAbs().maxCoeff(), kStateTolerance);
 }

@@ -1,9 +1,13 @@
 #pragma once
 // A second, independent plant for controller tests without DDS or Simbody: the analytic EOM of
-// the model library integrated with RK4, torque held over each control period.
+// the model library integrated with RK4, torque held over each control period; or, in velocity
+// mode, the plant library's joint rate servo (JointRateServo) with one RK4 step per servo sample.
 #include <Eigen/Cholesky>
 
+#include <limits>
+
 #include "trep/model/model.hpp"
+#include "trep/plant_sim/simbody_plant.hpp"
 
 namespace trep::test_support {
 
@@ -12,6 +16,7 @@ struct AnalyticPlant {
   bool joint_friction = true;
   model::RobotState state;
   model::Vec3 tau_held = model::Vec3::Zero();
+  plant_sim::JointRateServo servo;  // velocity mode; set_velocity_servo() configures it
 
   // z'' = M^-1 ([0; tau] - c - D z' - [K_b x_b; 0]).
   model::Vec4 acceleration(const model::RobotState& s) const {
@@ -25,7 +30,31 @@ struct AnalyticPlant {
   }
   double base_acceleration() const { return acceleration(state)[0]; }
 
+  // Velocity mode: servo clipped at params.limits.tau_nm unless servo_torque_limits is false.
+  void set_velocity_servo(const model::VelocityServoGains& gains, bool servo_torque_limits = true) {
+    const double no_limit = std::numeric_limits<double>::infinity();
+    servo = plant_sim::JointRateServo(gains,
+                                      servo_torque_limits ? params.limits.tau_nm : model::Vec3::Constant(no_limit));
+  }
+
+  // Returns the servo torque averaged over dt.
+  model::Vec3 step_velocity(const model::Vec3& dq_ref, double dt) {
+    const int samples = servo.samples_per_period(dt);
+    model::Vec3 sum = model::Vec3::Zero();
+    for (int k = 0; k < samples; ++k) {
+      const model::Vec3 tau = servo.update(dq_ref, state.dq, dt / samples);
+      sum += tau;
+      integrate(tau, dt / samples, 1);
+    }
+    return sum / samples;
+  }
+
   void step(const model::Vec3& tau, double dt, int substeps = 10) {
+    servo.reset();
+    integrate(tau, dt, substeps);
+  }
+
+  void integrate(const model::Vec3& tau, double dt, int substeps) {
     tau_held = tau;
     const double h = dt / substeps;
     for (int i = 0; i < substeps; ++i) {

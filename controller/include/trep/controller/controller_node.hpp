@@ -6,14 +6,14 @@
 #include <string>
 
 #include "trep/components/dds.hpp"
-#include "trep/controller/pivs.hpp"
+#include "trep/controller/laws.hpp"
 #include "trep/model/model.hpp"
 
 namespace trep::controller {
 
 struct ControllerNodeOptions {
   Law law = Law::Pivs;
-  PivsGains gains;
+  LawParams params;
   // Readers that must have matched before the first answer (e.g. the logger), so none misses it.
   int command_readers = 1;
   int diagnostics_readers = 0;

@@ -16,12 +16,15 @@ using model::Mat23;
 using model::Vec2;
 using model::Vec3;
 
-enum class Law { Pivs, Pinv };
+// The control laws of this project (laws.hpp has the new ones and the dispatch compute_command).
+enum class Law { Pivs, Pinv, PivsVelocity, Scvs, PivsSr };
 
-// "pivs" or "pinv"; throws std::invalid_argument naming the unknown law and the known ones.
+// "pivs", "pinv", "pivs_velocity", "scvs" or "pivs_sr"; throws std::invalid_argument naming the
+// unknown law and all known ones.
 Law parse_law(const std::string& name);
 const char* law_name(Law law);
-// b_b used by `law`: the model's for pivs, 0 for pinv.
+// Torque-level b_b used by `law`: 0 for pinv, the model's controller.b_b for the others
+// (pivs_velocity's own b_b is model::VelocityLawGains::b_b).
 double law_b_b(Law law, const model::TaskGains& gains);
 
 struct TaskReference {
@@ -46,15 +49,24 @@ struct LawDiagnostics {
   Vec2 v = Vec2::Zero();
   Vec2 tip_error = Vec2::Zero();  // x_d - x
   double det_jjt = 0;
-  double det_jvs = 0;
+  double det_jvs = 0;             // det [J_x; J_y; H_bm] (< 0 over the scenario)
+  double sigma_min_m = 0;         // smallest singular value of J
   Vec3 null_space_dir = Vec3::Zero();
-  double added_damping_kg_s = 0;  // b_b H_bm n_bd
+  double added_damping_kg_s = 0;  // base damper the law adds: b_b H_bm n_bd (SCVS: b_b det J_vs' G_b)
+  double reactionless_kg_m_s = 0; // |H_bm q'|: the arm's share of the X momentum (0 = no base reaction)
+  double dls_damping_m = 0;       // pivs_sr's DLS damping lambda on the feedback (0 = off)
+  double null_damping_1_s = 0;    // pivs_sr's null-space damping k_n this cycle
   bool torque_saturated = false;
-  bool nonfinite_guard = false;
+  bool rate_saturated = false;
+  bool nonfinite_guard = false;   // non-finite input or result: safe command substituted
   bool damping_nonpositive = false;
+  bool singular_guard = false;    // sigma_min(J) below the guard: J+ regularized
+  bool scvs_switched = false;     // SCVS near det J_vs = 0: b_m, b_b are the constants
 };
 
-// x_b'' is the base acceleration measured at the start of the period (model.md).
+// x_b'' is the base acceleration measured at the start of the period (model.md). Guards: non-finite
+// inputs or result give safe_torque and nonfinite_guard; sigma_min(J) < kSingularGuardSigma_m
+// regularizes J+ (singular_guard); the torque is clipped at limits.tau_nm (torque_saturated).
 void pivs_torque(const model::ModelParams& params, const PivsGains& gains, const model::RobotState& state,
                  double base_ddx_m_s2, const TaskReference& ref, TorqueCommand& command, LawDiagnostics& diag);
 

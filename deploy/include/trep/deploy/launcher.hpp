@@ -13,6 +13,9 @@ namespace trep::deploy {
 
 struct RunSpec {
   std::string law;
+  std::string name;            // key in metrics.json and the log's file name (default: the law)
+  std::string friction;        // pivs_sr's friction model: "" none (DLS fallback), "identified", or a YAML file
+  double friction_scale = 1.0; // the model's coefficients scaled (robustness runs)
 };
 
 struct LaunchConfig {
@@ -30,6 +33,8 @@ struct LaunchConfig {
   bool logger = true;       // record each run to <output_dir>/<law>.mcap and take the metrics from it
   std::string logger_config;
   bool plots = true;        // the Fig. 6 panels from the logs
+  std::vector<std::string> plot_runs;  // which runs the panels overlay (empty: all)
+  std::string identify_friction_from;  // run whose log gives <output_dir>/friction.yaml (needs the logger)
   std::string bin_dir;      // where the process executables live (build tree)
 };
 

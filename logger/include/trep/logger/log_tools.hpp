@@ -32,6 +32,19 @@ struct RunLog {
 RunLog load_run(const std::string& path);
 deploy::RunMetrics metrics_of(const RunLog& run);
 
+// Joint viscous friction identified from a logged run: per period k, the arm rows of the EOM give
+// tau_applied(k-1) - H_m q''(k) - H_bm^T x_b''(k) - c_m(q, q') = D_m q'(k), fitted by least squares
+// per joint (the model's inertia is known; the plant's friction is not read from anywhere).
+struct FrictionFit {
+  model::Vec3 viscous_n_m_s_rad = model::Vec3::Zero();
+  model::Vec3 r_squared = model::Vec3::Zero();  // share of the residual torque the fit explains
+  std::size_t samples = 0;
+};
+// Throws std::runtime_error if the log holds too little joint motion to identify anything.
+FrictionFit identify_friction(const RunLog& run, const model::ModelParams& params);
+// The friction model file trep_controller --friction loads.
+std::string friction_yaml(const FrictionFit& fit, const std::string& source);
+
 // CSV of one topic, a column per field (arrays as q[0], q[1], ...) decoded through the type's
 // XTypes description; throws std::invalid_argument naming the topics present if `topic` is not.
 void export_csv(const std::string& path, const std::string& topic, std::ostream& out);

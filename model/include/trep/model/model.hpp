@@ -69,12 +69,50 @@ struct TaskGains {
   double b_b = 0;   // [1/(m^3 s)]
 };
 
+// Resolved-velocity PIVS, paper (25)-(26): q'_ref = J+ (v_d + K_p (x_d - x)) + b_b n_bd x_b.
+struct VelocityLawGains {
+  double K_p = 0;   // [1/s] (the torque law's K_p is [1/s^2]; model.md's velocity section)
+  double b_b = 0;   // [1/(m^3 s)], same sign convention as TaskGains::b_b
+};
+
+// The plant's joint velocity servo for velocity-mode commands: a digital PI on joint rate at
+// rate_hz, torque held between its samples (ZOH) and clipped at limits.tau_nm.
+struct VelocityServoGains {
+  Vec3 kp_n_m_s_rad = Vec3::Zero();
+  Vec3 ki_n_m_rad = Vec3::Zero();
+  double rate_hz = 0;
+};
+
+// SCVS at the acceleration level, paper (12)-(16), in the project's row order J_vs' = [J_y; J_x; H_bm]
+// whose determinant H_bm n_bd is > 0 over the scenario (model.md), so "positive constants" fit.
+struct ScvsGains {
+  double G_b_kg_s = 0;            // active damper gain of constraint (3): H_bm q'' = G_b x_b'
+  double det_switch_kg_m3 = 0;    // |det J_vs| below which b_m, b_b switch to the constants
+  double b_m_near_1_kg_m3 = 0;    // b_m per unit commanded tip acceleration near the singularity
+  double b_b_near_1_kg_m3 = 0;    // b_b near the singularity
+};
+
+// Singularity-robust PIVS (issue 4): null-space joint damping and, without a friction model,
+// feedback-only damped least squares scheduled on sigma_min(J).
+struct PivsSrGains {
+  double k_n_1_s = 0;                 // null-space damping -k_n (I - J+ J) q'
+  // The damping acts on P q' - b_b n_bd x_b (the self-motion relative to paper (26)'s velocity-level
+  // vibration term) instead of P q': a stiff damping then keeps the base damping of (26).
+  bool damp_toward_vibration_rate = false;
+  double dls_sigma_threshold_m = 0;   // DLS damping is zero above this sigma_min(J)
+  double dls_lambda_max_m = 0;        // DLS damping at sigma_min = 0
+};
+
 // Everything the model file holds.
 struct TrepModel {
   ModelParams params;
   RobotState initial_state;
   CircleScenario circle;
   TaskGains gains;
+  VelocityLawGains velocity_gains;
+  VelocityServoGains velocity_servo;
+  ScvsGains scvs;
+  PivsSrGains pivs_sr;
   double control_period_s = 0;
 };
 

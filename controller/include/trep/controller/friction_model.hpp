@@ -1,0 +1,12 @@
+#pragma once
+// The identified joint friction model pivs_sr's feed-forward uses, as a YAML file:
+//   viscous_n_m_s_rad: [d1, d2, d3]   # tau_f = -d .* q' (the plant's friction law)
+// It comes from an identification run, never from the plant's own configuration.
+#include <string>
+
+#include "trep/controller/laws.hpp"
+
+namespace trep::controller {
+// Throws config::ConfigError naming the key (missing, non-finite, negative).
+FrictionModel load_friction_model(const std::string& path);
+}  // namespace trep::controller

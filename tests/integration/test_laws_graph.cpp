@@ -1,0 +1,67 @@
+// Issue 4 in the real graph: every law in lockstep, and pivs_sr against pivs from the same run on
+// model.md's near-singular variant, with the identified friction model exact and mis-scaled.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "../support/programs.hpp"
+
+using namespace trep::test_support;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kDomainNearSingular = 78;
+
+double peak(const json& per_joint) {
+  double m = 0;
+  for (const auto& v : per_joint) m = std::max(m, std::abs(v.get<double>()));
+  return m;
+}
+
+}  // namespace
+
+TEST(LawsGraph, PivsSrMeetsTheGoalOnTheNearSingularVariant) {
+  TempDir dir;
+  write_file(dir.file("deploy.yaml"), R"(model: )" + source("model/trep_r.yaml") + R"(
+qos: )" + source("deploy/qos.xml") + R"(
+trajectory: {radius_m: 0.0715}
+plots: false
+friction_identification: {from_run: pivs}
+runs:
+  - {law: pivs}
+  - {law: pivs_sr, friction: identified}
+  - {law: pivs_sr, name: pivs_sr_x0.5, friction: identified, friction_scale: 0.5}
+  - {law: pivs_sr, name: pivs_sr_x1.2, friction: identified, friction_scale: 1.2}
+  - {law: pivs_sr, name: pivs_sr_x1.5, friction: identified, friction_scale: 1.5}
+)");
+  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", dir.file("deploy.yaml"), "--bin-dir",
+                                         TREP_BINARY_DIR, "--out", dir.path(), "--domain",
+                                         std::to_string(kDomainNearSingular)},
+                                        {}, std::chrono::seconds(300));
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_NE(run.out.find("friction identified from"), std::string::npos) << run.out;
+  const json m = json::parse(read_file(dir.file("metrics.json")));
+  const json& pivs = m.at("pivs");
+  // model.md: plain PIVS gets violent here (peak |q''| ~87 rad/s^2, |tau| ~3.5 N m).
+  EXPECT_GT(peak(pivs.at("max_abs_qdd_rad_s2")), 60.0);
+  EXPECT_GT(peak(pivs.at("max_abs_tau_nm")), 2.5);
+  constexpr double kRequiredReduction = 2.0;
+  constexpr double kAllowedTipErrorGrowth = 2.0;
+  for (const char* name : {"pivs_sr", "pivs_sr_x0.5", "pivs_sr_x1.2"}) {
+    const json& sr = m.at(name);
+    EXPECT_LE(peak(sr.at("max_abs_qdd_rad_s2")) * kRequiredReduction, peak(pivs.at("max_abs_qdd_rad_s2"))) << name;
+    EXPECT_LE(peak(sr.at("max_abs_tau_nm")) * kRequiredReduction, peak(pivs.at("max_abs_tau_nm"))) << name;
+    EXPECT_LE(sr.at("hold_rms_base_x_m").get<double>(), pivs.at("hold_rms_base_x_m").get<double>()) << name;
+    EXPECT_LE(sr.at("max_tip_error_m").get<double>(), kAllowedTipErrorGrowth * pivs.at("max_tip_error_m").get<double>())
+        << name;
+  }
+  // Over-compensation is the dangerous side: 1.5x must stay stable and finite, within the limits.
+  const json& over = m.at("pivs_sr_x1.5");
+  EXPECT_LT(over.at("max_tip_error_m").get<double>(), 5e-3);
+  EXPECT_LT(over.at("hold_rms_base_x_m").get<double>(), 1e-3);
+  EXPECT_LT(peak(over.at("max_abs_tau_nm")), 3.0);
+  EXPECT_TRUE(processes_on_domain(kDomainNearSingular).empty());
+}
