@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <deque>
 #include <mutex>
 #include <stdexcept>
 #include <optional>
@@ -42,17 +43,17 @@ struct ControllerNode::Impl {
   }
 
   void answer_pending() {
-    if (plan && ready && pending_state) {
-      answer(*pending_state);
-      pending_state.reset();
-    }
+    if (!plan || !ready) return;
+    for (const PlantState& pending : pending_states) answer(pending);
+    pending_states.clear();
   }
 
   void on_state(const PlantState& msg) {
     std::lock_guard<std::mutex> lock(mutex);
     if (!plan || !ready) {
-      // The plant waits for this answer; it is sent as soon as the plan and the readers are there.
-      pending_state = msg;
+      // Answered as soon as the plan and the readers are there: in lockstep the plant waits for it;
+      // in real time the plant may already tick, and every state still gets its answer (late).
+      pending_states.push_back(msg);
       return;
     }
     answer(msg);
@@ -108,7 +109,7 @@ struct ControllerNode::Impl {
   std::mutex mutex;
   std::optional<trajectory::Plan> plan;
   bool ready = false;
-  std::optional<PlantState> pending_state;
+  std::deque<PlantState> pending_states;
   LawOutput out;
   JointCommand command;
   ControllerDiagnostics diagnostics;

@@ -260,7 +260,10 @@ int launch(const LaunchConfig& config) {
   for (std::size_t i = 0; i < logs.size(); ++i) {
     const std::string& name = config.runs[i].name;
     if (config.plot_runs.empty() || std::find(config.plot_runs.begin(), config.plot_runs.end(), name) != config.plot_runs.end())
+    {
       plotted.push_back(logs[i]);
+      plotted.back().law = name;  // the legend names the run (variants of one law differ)
+    }
   }
   if (config.plots && !plotted.empty()) {
     const std::vector<std::string> panels = logger::plot_runs(plotted, model.params, config.output_dir);

@@ -197,6 +197,16 @@ std::string gnuplot_string(const std::string& text) {
   return out + "\"";
 }
 
+// Literal text in an enhanced-mode label (a run named pivs_sr must not subscript its "s").
+std::string literal(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '_' || c == '^' || c == '{' || c == '}' || c == '@' || c == '&' || c == '~') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
 struct Panel {
   std::string file, title, ylabel, xlabel = "t [s]";
   bool time_axis = true;
@@ -268,7 +278,7 @@ std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model:
       const std::string dt = dash[i % 4];
       auto line = [&](int column_x, int column_y, const std::string& label, const std::string& color) {
         plots.push_back(fmt::format("{} using {}:{} with lines lw 1.5 dt {} lc rgb '{}' title {}", gnuplot_string(data[i]),
-                                    column_x, column_y, dt, color, gnuplot_string(law + " " + label)));
+                                    column_x, column_y, dt, color, gnuplot_string(literal(law) + " " + label)));
       };
       const char* joint_colors[] = {"#1f77b4", "#d62728", "#2ca02c"};
       const char* run_colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
