@@ -340,14 +340,14 @@ std::string tail_lines(const std::string& text, std::size_t n) {
   return out;
 }
 
-ScenarioResult run_scenario(const fs::path& build_dir, int domain) {
+ScenarioResult run_scenario(const fs::path& build_dir, int domain, bool with_logger) {
   const fs::path launcher = build_dir / "deploy" / "trep_launch";
   TempDir tmp;
   const fs::path err = tmp.path() / "launch.stderr";
   const auto t0 = Clock::now();
   trep::ChildProcess child("trep_launch",
                            {launcher.string(), "--law", "pivs", "--domain", std::to_string(domain), "--out",
-                            (tmp.path() / "out").string()},
+                            (tmp.path() / "out").string(), "--no-plots", with_logger ? "--no-plots" : "--no-logger"},
                            {{"TREP_LOG_LEVEL", "info"}},  // the plant's summary is an info line
                            (tmp.path() / "launch.stdout").string(), err.string());
   std::optional<int> status;
@@ -420,7 +420,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   std::optional<ClosedLoop> loop;
   std::optional<LawResult> law;
   std::optional<PingPongResult> pingpong;
-  std::optional<ScenarioResult> scenario;
+  std::optional<ScenarioResult> scenario, scenario_logged;
   if (options.wants("plant") || options.wants("law")) {
     progress("closed loop (Simbody plant + pivs law, the scenario's 4 s)");
     loop = run_closed_loop(model);
@@ -435,7 +435,9 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   }
   if (options.wants("scenario")) {
     progress("lockstep scenario through trep_launch");
-    scenario = run_scenario(build_dir, dds.domain_id + 1);
+    // The graph of trajectory, controller and plant; then the same with the logger recording it.
+    scenario = run_scenario(build_dir, dds.domain_id + 1, false);
+    scenario_logged = run_scenario(build_dir, dds.domain_id + 1, true);
   }
 
   std::string domains = std::to_string(dds.domain_id);
@@ -467,6 +469,9 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                 "mean: plant's loop wall / steps (excludes start-up)");
     std::printf("  %-26s %9s %10.3f s plant loop, %.3f s launcher run, %.3f s whole trep_launch\n",
                 "  wall", "", scenario->plant_wall_s, scenario->launcher_wall_s, scenario->process_wall_s);
+    std::printf("  %-26s %9llu %10.1f %10s %10s %10s  %-3s %s\n", "4b same, logger recording",
+                static_cast<unsigned long long>(scenario_logged->steps), scenario_logged->step_us(), "-", "-", "-", "us",
+                "mean; the logger reads state, command and diagnostics");
   }
   std::printf("\n");
 
