@@ -22,25 +22,11 @@ constexpr int kDomainRecording = 76;
 constexpr int kDomainKill = 77;
 constexpr double kMaxUnflushed_s = 0.100;  // the chunk duration bound of the issue
 
-std::string process_name(pid_t pid) {
-  std::string name = read_file("/proc/" + std::to_string(pid) + "/comm");
-  while (!name.empty() && name.back() == '\n') name.pop_back();
-  return name;
-}
-
-std::vector<std::string> launcher_argv(const TempDir& out, int domain, const std::vector<std::string>& extra) {
-  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
-                                   "--bin-dir", TREP_BINARY_DIR, "--out", out.path(), "--domain",
-                                   std::to_string(domain)};
-  argv.insert(argv.end(), extra.begin(), extra.end());
-  return argv;
-}
-
 }  // namespace
 
 TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   TempDir out;
-  const ProgramResult run = run_program(launcher_argv(out, kDomainRecording, {"--law", "pivs"}));
+  const ProgramResult run = run_program(launcher_argv(out.path(), kDomainRecording, {"--law", "pivs"}));
   ASSERT_EQ(run.status, 0) << run.err;
   const std::string file = out.file("pivs.mcap");
   EXPECT_NE(run.out.find(file), std::string::npos) << "the run says where the file went:\n" << run.out;
@@ -103,14 +89,9 @@ TEST(Logger, SurvivesSigkillUpToTheLastChunkAndRecovers) {
   const DomainShmGuard shm_guard{kDomainKill};
   TempDir out;
   trep::ChildProcess launcher("trep_launch",
-                              launcher_argv(out, kDomainKill, {"--law", "pivs", "--clock", "realtime", "--no-plots"}),
+                              launcher_argv(out.path(), kDomainKill, {"--law", "pivs", "--clock", "realtime", "--no-plots"}),
                               {}, out.file("out"), out.file("err"));
-  pid_t logger = 0;
-  for (int i = 0; i < 800 && logger == 0; ++i) {
-    for (pid_t p : processes_on_domain(kDomainKill))
-      if (process_name(p) == "trep_logger") logger = p;
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
+  const pid_t logger = wait_for_process(kDomainKill, "trep_logger");
   ASSERT_NE(logger, 0) << read_file(out.file("err"));
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // mid-run in real time
   const auto killed_at = std::chrono::system_clock::now();

@@ -71,20 +71,6 @@ TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
 namespace {
 constexpr int kDomainSupervision = 72;
 
-std::string process_name(pid_t pid) {
-  std::string name = read_file("/proc/" + std::to_string(pid) + "/comm");
-  while (!name.empty() && name.back() == '\n') name.pop_back();
-  return name;
-}
-
-pid_t wait_for_process(int domain, const std::string& name) {
-  for (int i = 0; i < 800; ++i) {
-    for (pid_t p : processes_on_domain(domain))
-      if (process_name(p) == name) return p;
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
-  return 0;
-}
 }  // namespace
 
 TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
@@ -92,9 +78,7 @@ TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
   const DomainShmGuard shm_guard{kDomainSupervision};
   TempDir out;
   trep::ChildProcess launcher("trep_launch",
-                              {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"), "--bin-dir",
-                               TREP_BINARY_DIR, "--out", out.path(), "--domain", std::to_string(kDomainSupervision),
-                               "--clock", "realtime", "--law", "pivs"},
+                              launcher_argv(out.path(), kDomainSupervision, {"--clock", "realtime", "--law", "pivs"}),
                               {}, out.file("out"), out.file("err"));
   // Wait for the controller to be up, then kill it as a crash would.
   const pid_t controller = wait_for_process(kDomainSupervision, "trep_controller");
@@ -119,9 +103,7 @@ TEST(ScenarioGraph, CtrlCStopsEverythingCleanly) {
   const DomainShmGuard shm_guard{kDomainInterrupt};
   TempDir out;
   trep::ChildProcess launcher("trep_launch",
-                              {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"), "--bin-dir",
-                               TREP_BINARY_DIR, "--out", out.path(), "--domain", std::to_string(kDomainInterrupt),
-                               "--clock", "realtime", "--law", "pivs"},
+                              launcher_argv(out.path(), kDomainInterrupt, {"--clock", "realtime", "--law", "pivs"}),
                               {}, out.file("out"), out.file("err"));
   ASSERT_NE(wait_for_process(kDomainInterrupt, "trep_plant_sim"), 0) << read_file(out.file("err"));
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 namespace trep::test_support {
 
@@ -49,14 +50,31 @@ ProgramResult run_program(const std::vector<std::string>& argv, const ChildProce
   return r;
 }
 
-ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags) {
-  TempDir out;
+std::vector<std::string> launcher_argv(const std::string& out_dir, int domain,
+                                       const std::vector<std::string>& extra_flags) {
   std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
-                                   "--bin-dir", TREP_BINARY_DIR, "--out", out.path(),
+                                   "--bin-dir", TREP_BINARY_DIR, "--out", out_dir,
                                    "--domain", std::to_string(domain)};
   argv.insert(argv.end(), extra_flags.begin(), extra_flags.end());
+  return argv;
+}
+
+pid_t wait_for_process(int domain, const std::string& name) {
+  for (int i = 0; i < 800; ++i) {
+    for (pid_t p : processes_on_domain(domain)) {
+      std::string comm = read_file("/proc/" + std::to_string(p) + "/comm");
+      while (!comm.empty() && comm.back() == '\n') comm.pop_back();
+      if (comm == name) return p;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  return 0;
+}
+
+ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags) {
+  TempDir out;
   ScenarioRun run;
-  run.result = run_program(argv, {}, std::chrono::seconds(300));
+  run.result = run_program(launcher_argv(out.path(), domain, extra_flags), {}, std::chrono::seconds(300));
   run.metrics_text = read_file(out.file("metrics.json"));
   return run;
 }

@@ -37,6 +37,13 @@ void write_file(const std::string& path, const std::string& text);
 ProgramResult run_program(const std::vector<std::string>& argv, const ChildProcess::Env& env = {},
                           std::chrono::seconds timeout = std::chrono::seconds(120));
 
+// The launcher with the repo's scenario config, the build's programs, `out_dir` and `domain`.
+std::vector<std::string> launcher_argv(const std::string& out_dir, int domain,
+                                       const std::vector<std::string>& extra_flags = {});
+
+// The first process on `domain` named `name` (its comm), waiting up to 20 s; 0 if none appeared.
+pid_t wait_for_process(int domain, const std::string& name);
+
 // One run of the launcher with the repo's scenario config on `domain`, into a temp folder.
 struct ScenarioRun {
   ProgramResult result;
