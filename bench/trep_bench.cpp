@@ -28,6 +28,7 @@
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/controller/laws.hpp"
 #include "trep/controller/pivs.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant_sim/simbody_plant.hpp"
@@ -260,8 +261,9 @@ struct LawResult {
   std::size_t distinct_states = 0;
 };
 
-LawResult run_law(const trep::model::TrepModel& model, const std::vector<LawInput>& inputs, long calls) {
-  const trep::controller::PivsGains gains = pivs_gains(model);
+// Times `call(input)` over `calls` calls cycling through the inputs, counting heap allocations.
+template <class Call>
+LawResult time_law(const std::vector<LawInput>& inputs, long calls, Call call) {
   LawResult result;
   result.distinct_states = inputs.size();
   std::vector<double> ns(static_cast<std::size_t>(calls));
@@ -274,8 +276,6 @@ LawResult run_law(const trep::model::TrepModel& model, const std::vector<LawInpu
   }
   result.timer_overhead_ns = summarize(std::move(empty)).median;
 
-  TorqueCommand command;
-  LawDiagnostics diag;
   double sink = 0;
   std::size_t j = 0;
   const std::uint64_t before = trep::bench::allocation_count();
@@ -283,15 +283,43 @@ LawResult run_law(const trep::model::TrepModel& model, const std::vector<LawInpu
     const LawInput& in = inputs[j];
     if (++j == inputs.size()) j = 0;
     const auto t0 = Clock::now();
-    trep::controller::pivs_torque(model.params, gains, in.state, in.base_ddx_m_s2, in.ref, command, diag);
+    sink += call(in);
     const auto t1 = Clock::now();
     ns[static_cast<std::size_t>(i)] = std::chrono::duration<double, std::nano>(t1 - t0).count();
-    sink += command.tau[0];
   }
   result.allocations = trep::bench::allocation_count() - before;
-  if (!std::isfinite(sink)) throw std::runtime_error("the law produced a non-finite torque");
+  if (!std::isfinite(sink)) throw std::runtime_error("the law produced a non-finite command");
   result.ns = summarize(std::move(ns));
   return result;
+}
+
+LawResult run_law(const trep::model::TrepModel& model, const std::vector<LawInput>& inputs, long calls) {
+  const trep::controller::PivsGains gains = pivs_gains(model);
+  TorqueCommand command;
+  LawDiagnostics diag;
+  return time_law(inputs, calls, [&](const LawInput& in) {
+    trep::controller::pivs_torque(model.params, gains, in.state, in.base_ddx_m_s2, in.ref, command, diag);
+    return command.tau[0];
+  });
+}
+
+// Every law through the controller's entry point; pivs_sr with a friction model present (the
+// model's coefficients stand in for an identified one: only the cost matters here).
+std::vector<std::pair<std::string, LawResult>> run_every_law(const trep::model::TrepModel& model,
+                                                             const std::vector<LawInput>& inputs, long calls) {
+  using trep::controller::Law;
+  trep::controller::LawParams params = trep::controller::law_params(model);
+  params.friction.valid = true;
+  params.friction.viscous_n_m_s_rad = model.params.joint_friction_n_m_s;
+  trep::controller::LawOutput out;
+  std::vector<std::pair<std::string, LawResult>> results;
+  for (Law law : {Law::Pivs, Law::Pinv, Law::PivsVelocity, Law::Scvs, Law::PivsSr}) {
+    results.emplace_back(trep::controller::law_name(law), time_law(inputs, calls, [&](const LawInput& in) {
+      trep::controller::compute_command(law, model.params, params, in.state, in.base_ddx_m_s2, in.ref, out);
+      return out.tau[0] + out.dq_ref[0];
+    }));
+  }
+  return results;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -405,6 +433,9 @@ void print_row(const char* part, const Stats& s, int decimals, const char* unit,
 
 const char* verdict(bool ok) { return ok ? "ok" : "MISSED"; }
 
+// Issue 4: every law within 2 us per step on this machine.
+constexpr double kEveryLawTargetNs = 2000.0;
+
 int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   const trep::dds::DdsOptions dds = common.dds();
   if (options.wants("scenario") && dds.domain_id >= 232)
@@ -419,6 +450,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   // only the timed loop.
   std::optional<ClosedLoop> loop;
   std::optional<LawResult> law;
+  std::vector<std::pair<std::string, LawResult>> every_law;
   std::optional<PingPongResult> pingpong;
   std::optional<ScenarioResult> scenario, scenario_logged;
   if (options.wants("plant") || options.wants("law")) {
@@ -428,6 +460,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (options.wants("law")) {
     progress("control law alone");
     law = run_law(model, loop->inputs, options.law_calls);
+    every_law = run_every_law(model, loop->inputs, options.law_calls);
   }
   if (options.wants("pingpong")) {
     progress("DDS ping-pong with an echo process");
@@ -516,6 +549,16 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (loop && options.wants("plant"))
     target("plant step ~" + fixed(kPlantReferenceUs, 0, " us") + " (reference)", fixed(loop->step_us.median, 2, " us"),
            fixed(100.0 * (loop->step_us.median / kPlantReferenceUs - 1.0), 0, "% vs reference"));
+
+  if (!every_law.empty()) {
+    std::printf("\n  every law through compute_command (%ld calls each over the scenario's states)\n", options.law_calls);
+    std::printf("  %-16s %10s %10s %10s %12s   %s\n", "law", "mean ns", "median ns", "p99 ns", "allocations",
+                "target median <= 2 us, 0 allocations");
+    for (const auto& [name, r] : every_law)
+      std::printf("  %-16s %10.0f %10.0f %10.0f %12llu   %s\n", name.c_str(), r.ns.mean, r.ns.median, r.ns.p99,
+                  static_cast<unsigned long long>(r.allocations),
+                  verdict(r.ns.median <= kEveryLawTargetNs && r.allocations == 0));
+  }
 
   std::vector<std::string> leftovers = shm_port_files(dds.domain_id);
   if (options.wants("scenario")) {
