@@ -7,6 +7,9 @@
       <transport_descriptor>
         <transport_id>trep_shm</transport_id>
         <type>SHM</type>
+        <!-- Room for bursts (a recorder behind by a few ms): the defaults overflow and force repairs. -->
+        <segment_size>8388608</segment_size>
+        <port_queue_capacity>8192</port_queue_capacity>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>trep_udp_loopback</transport_id>
@@ -48,7 +51,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times>
-        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+        <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
       </times>
     </data_writer>
     <data_reader profile_name="stream_reader">
