@@ -28,6 +28,7 @@
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/components/temp_dir.hpp"
 #include "trep/controller/laws.hpp"
 #include "trep/controller/pivs.hpp"
 #include "trep/model/model.hpp"
@@ -325,24 +326,7 @@ std::vector<std::pair<std::string, LawResult>> run_every_law(const trep::model::
 // ---------------------------------------------------------------------------------------------
 // 4. The scenario through the launcher
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "trep_bench.XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("cannot create a temporary directory");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using trep::TempDir;
 
 struct ScenarioResult {
   std::uint64_t steps = 0;
@@ -370,14 +354,14 @@ std::string tail_lines(const std::string& text, std::size_t n) {
 
 ScenarioResult run_scenario(const fs::path& build_dir, int domain, bool with_logger) {
   const fs::path launcher = build_dir / "deploy" / "trep_launch";
-  TempDir tmp;
-  const fs::path err = tmp.path() / "launch.stderr";
+  TempDir tmp("trep_bench");
+  const fs::path err = fs::path(tmp.path()) / "launch.stderr";
   const auto t0 = Clock::now();
   trep::ChildProcess child("trep_launch",
                            {launcher.string(), "--law", "pivs", "--domain", std::to_string(domain), "--out",
-                            (tmp.path() / "out").string(), "--no-plots", with_logger ? "--no-plots" : "--no-logger"},
+                            (fs::path(tmp.path()) / "out").string(), "--no-plots", with_logger ? "--no-plots" : "--no-logger"},
                            {{"TREP_LOG_LEVEL", "info"}},  // the plant's summary is an info line
-                           (tmp.path() / "launch.stdout").string(), err.string());
+                           (fs::path(tmp.path()) / "launch.stdout").string(), err.string());
   std::optional<int> status;
   while (!(status = child.poll())) {
     if (trep::Shutdown::wait_for(20ms)) {

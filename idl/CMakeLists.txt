@@ -9,7 +9,8 @@ find_program(FASTDDSGEN fastddsgen REQUIRED)
 add_custom_command(
   OUTPUT ${gen_sources} ${gen_headers}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-  COMMAND ${FASTDDSGEN} -typeobject -replace -d ${gen_dir} ${TREP_IDL_FILES}
+  # -ppDisable: no C preprocessor run (the IDL has no directives), so no temporary file in /tmp.
+  COMMAND ${FASTDDSGEN} -ppDisable -typeobject -replace -d ${gen_dir} ${TREP_IDL_FILES}
   DEPENDS ${TREP_IDL_FILES}
   COMMENT "fastddsgen: generating trep types"
   VERBATIM)

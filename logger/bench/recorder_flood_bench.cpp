@@ -18,6 +18,7 @@
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/components/temp_dir.hpp"
 #include "trep/logger/mcap.hpp"
 
 namespace {
@@ -30,9 +31,8 @@ constexpr double kScenarioRate_msg_s = 3000.0;
 
 int run(double multiple, double duration_s, int domain, const std::string& compression, const trep::CommonOptions& common) {
   const fs::path build_dir = fs::canonical("/proc/self/exe").parent_path().parent_path();
-  char tmp[] = "/tmp/trep_flood_XXXXXX";
-  if (mkdtemp(tmp) == nullptr) throw std::runtime_error("cannot create a temporary folder");
-  const fs::path dir = tmp;
+  const trep::TempDir tmp("trep_flood");
+  const fs::path dir = tmp.path();
   const std::string file = (dir / "flood.mcap").string();
   trep::dds::DdsOptions dds = common.dds();
   dds.domain_id = domain;
@@ -81,7 +81,6 @@ int run(double multiple, double duration_s, int domain, const std::string& compr
     });
   }
   const std::uint64_t file_bytes = fs::exists(file) ? fs::file_size(file) : 0;
-  fs::remove_all(dir);
   if (status != 0) throw std::runtime_error(fmt::format("trep_logger ended with {}", trep::ChildProcess::describe(status)));
   std::printf("\nrecorder flood: %.0fx the scenario's %.0f msg/s, %s chunks, domain %d\n", multiple, kScenarioRate_msg_s,
               compression.c_str(), domain);

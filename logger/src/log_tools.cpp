@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "trep/components/process.hpp"
+#include "trep/components/temp_dir.hpp"
 #include "trep/idl/idl_text.hpp"
 #include "trep/logger/decode.hpp"
 #include "trep/trajectory/plan_message.hpp"
@@ -240,9 +241,8 @@ std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model:
                                    const std::string& out_dir) {
   if (runs.empty()) throw std::invalid_argument("no runs to plot");
   std::filesystem::create_directories(out_dir);
-  char tmp_template[] = "/tmp/trep_plot_XXXXXX";
-  if (mkdtemp(tmp_template) == nullptr) throw std::runtime_error("cannot create a temporary folder");
-  const std::string tmp = tmp_template;
+  const TempDir tmp_dir("trep_plot");
+  const std::string& tmp = tmp_dir.path();
   std::vector<std::string> data;
   for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(write_series(runs[i], params, tmp, i));
 
@@ -313,7 +313,6 @@ std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model:
     for (std::string line; std::getline(in, line);)
       if (line.find_first_not_of(" \t^") != std::string::npos) err = line;
   }
-  std::filesystem::remove_all(tmp);
   if (status != 0) throw std::runtime_error(fmt::format("gnuplot failed ({}): {}", ChildProcess::describe(status), err));
   return written;
 }

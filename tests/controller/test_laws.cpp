@@ -2,6 +2,10 @@
 // base damping, pivs_sr == pivs, the SCVS constraint, and the guards of every law.
 #include <gtest/gtest.h>
 
+#include "../support/test_model.hpp"
+
+#include "trep/components/temp_dir.hpp"
+
 #include <Eigen/LU>
 #include <cmath>
 #include <fstream>
@@ -27,10 +31,7 @@ using model::Vec3;
 
 namespace {
 
-const model::TrepModel& trep_model() {
-  static const model::TrepModel m = model::load_model(TREP_MODEL_FILE);
-  return m;
-}
+using test_support::trep_model;
 const model::ModelParams& params() { return trep_model().params; }
 
 const Law kAllLaws[] = {Law::Pivs, Law::Pinv, Law::PivsVelocity, Law::Scvs, Law::PivsSr};
@@ -181,12 +182,13 @@ TEST(LawParamsFromModel, CarriesTheModelFileGainsAndNoFrictionModel) {
 TEST(LawParamsFromModel, BadNewKeysNameTheKey) {
   std::stringstream original;
   original << std::ifstream(TREP_MODEL_FILE).rdbuf();
+  const trep::TempDir dir("test_laws");
   auto expect_error = [&](const std::string& from, const std::string& to, const std::string& needle) {
     std::string text = original.str();
     const auto at = text.find(from);
     ASSERT_NE(at, std::string::npos) << from;
     text.replace(at, from.size(), to);
-    const std::string path = testing::TempDir() + "trep_laws_model.yaml";
+    const std::string path = dir.file("model.yaml");
     std::ofstream(path) << text;
     try {
       model::load_model(path);

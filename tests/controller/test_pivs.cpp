@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "../support/test_model.hpp"
+
 #include <cmath>
 
 #include "../support/analytic_plant.hpp"
@@ -11,10 +13,7 @@ using controller::PivsGains;
 
 namespace {
 
-const model::TrepModel& trep_model() {
-  static const model::TrepModel m = model::load_model(TREP_MODEL_FILE);
-  return m;
-}
+using test_support::trep_model;
 
 struct ClosedLoopResult {
   double final_tip_error_m = 0;

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "trep/components/temp_dir.hpp"
 #include "trep/logger/mcap.hpp"
 
 namespace mcap = trep::mcap;
@@ -33,22 +34,7 @@ constexpr std::uint64_t kMessagePeriodNs = 1'000'000;   // 1 kHz
 constexpr std::size_t kMessageRecordOverhead = 9 + 22;  // record prefix + Message fields before data
 constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "test_mcap.XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using trep::TempDir;
 
 std::vector<std::uint8_t> slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -214,7 +200,7 @@ TEST(Mcap, ParseCompression) {
 }
 
 TEST_P(McapCompression, RoundTripKeepsEveryField) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("round.mcap");
   const Written w = write_sample(path, options_for(GetParam()), kRoundTripMessages);
   const ReadBack r = read_all(path);
@@ -263,7 +249,7 @@ TEST_P(McapCompression, RoundTripKeepsEveryField) {
 // each chunk, DataEnd with the CRC of everything before it, the summary grouped by opcode with
 // Summary Offsets, and the Footer's summary_crc over summary_start..summary_offset_start field.
 TEST_P(McapCompression, LayoutFollowsTheSpec) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("layout.mcap");
   const Written w = write_sample(path, options_for(GetParam()), kRoundTripMessages / 3);
   const std::vector<std::uint8_t> b = slurp(path);
@@ -392,7 +378,7 @@ TEST_P(McapCompression, LayoutFollowsTheSpec) {
 // A flipped byte inside a chunk's records is caught by the chunk CRC (or by the decompressor):
 // the chunk is skipped, the rest is read, and the file is reported incomplete.
 TEST_P(McapCompression, CorruptChunkIsReportedNotFatal) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("good.mcap"), bad = dir.file("bad.mcap");
   const Written w = write_sample(path, options_for(GetParam()), kRoundTripMessages / 3);
   const std::vector<std::uint8_t> good = slurp(path);
@@ -419,7 +405,7 @@ TEST_P(McapCompression, CorruptChunkIsReportedNotFatal) {
 
 // Flips outside the chunks are caught by the data section CRC (DataEnd) and the summary CRC.
 TEST_P(McapCompression, DataAndSummaryCrcsAreChecked) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("good.mcap"), bad = dir.file("bad.mcap");
   write_sample(path, options_for(GetParam()), kRoundTripMessages / 10);
   const std::vector<std::uint8_t> good = slurp(path);
@@ -445,7 +431,7 @@ TEST_P(McapCompression, DataAndSummaryCrcsAreChecked) {
 // Cut at random offsets, a file reads up to its last whole chunk, and recover() rewrites exactly
 // the messages of the whole chunks into a complete file.
 TEST_P(McapCompression, TruncatedFileIsRecoveredUpToItsLastWholeChunk) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("full.mcap"), cut = dir.file("cut.mcap.active"), out = dir.file("cut.mcap");
   const Written w = write_sample(path, options_for(GetParam()), kRoundTripMessages / 2);
   const std::vector<std::uint8_t> full = slurp(path);
@@ -495,7 +481,7 @@ INSTANTIATE_TEST_SUITE_P(AllCompressions, McapCompression,
 TEST(Mcap, KilledWriterIsRecoveredFromItsActiveFile) {
   constexpr int kBatches = 5;
   constexpr int kPerBatch = 40;
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("killed.mcap");
   const pid_t child = fork();
   ASSERT_GE(child, 0);
@@ -539,7 +525,7 @@ TEST(Mcap, KilledWriterIsRecoveredFromItsActiveFile) {
 }
 
 TEST(Mcap, RecoverCanRewriteAFileInPlace) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("inplace.mcap");
   const Written w = write_sample(path, options_for(mcap::Compression::Lz4), kRoundTripMessages / 10);
   const mcap::RecoverReport report = mcap::recover(path, path, options_for(mcap::Compression::Zstd));
@@ -560,7 +546,7 @@ TEST(Mcap, ChunkSizeBoundIsHonoured) {
   constexpr std::size_t kMessages = 1000;
   constexpr std::size_t kRecord = kMessageRecordOverhead + kPayload;
   constexpr std::size_t kPerChunk = (kChunkBytes + kRecord - 1) / kRecord;
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("size.mcap");
   mcap::WriterOptions o = options_for(mcap::Compression::Zstd, kChunkBytes);
   o.chunk_duration_ns = ~0ull;
@@ -591,7 +577,7 @@ TEST(Mcap, ChunkDurationBoundIsHonoured) {
   constexpr std::uint64_t kStepNs = 1'000'000;
   constexpr std::size_t kMessages = 1000;
   constexpr std::size_t kPerChunk = kDurationNs / kStepNs + 1;  // t0 .. t0 + duration inclusive
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("duration.mcap");
   mcap::WriterOptions o = options_for(mcap::Compression::Lz4, std::size_t{1} << 30);
   o.chunk_duration_ns = kDurationNs;
@@ -627,7 +613,7 @@ TEST(Mcap, ChunkDurationBoundIsHonoured) {
 }
 
 TEST(Mcap, ActiveFileIsRenamedOnClose) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("rec.mcap");
   {
     mcap::Writer writer(path, {});
@@ -670,7 +656,7 @@ TEST(Mcap, ActiveFileIsRenamedOnClose) {
 
 TEST(Mcap, FlushPushesTheOpenChunkToTheFile) {
   constexpr std::uint64_t kMaxAgeNs = 100'000'000;
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("flush.mcap");
   mcap::Writer writer(path, options_for(mcap::Compression::Zstd, 1 << 20));
   const std::uint16_t ch = writer.add_channel(0, "t", "raw", {});
@@ -699,7 +685,7 @@ TEST(Mcap, FlushPushesTheOpenChunkToTheFile) {
 
 TEST(Mcap, LargeMessagesAndEmptyPayloads) {
   constexpr std::size_t kLarge = 3 << 20;  // bigger than a chunk
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string path = dir.file("large.mcap");
   std::mt19937 rng(kSeed);
   std::vector<std::uint8_t> big(kLarge);
@@ -721,7 +707,7 @@ TEST(Mcap, LargeMessagesAndEmptyPayloads) {
 }
 
 TEST(Mcap, WriterRejectsMisuseWithOneLineErrors) {
-  TempDir dir;
+  TempDir dir("test_mcap");
   const std::string missing_dir = dir.file("no/such/dir/x.mcap");
   const std::string e = error_of([&] { mcap::Writer w(missing_dir, {}); });
   EXPECT_NE(e.find(missing_dir), std::string::npos) << e;
@@ -741,7 +727,7 @@ TEST(Mcap, WriterRejectsMisuseWithOneLineErrors) {
 
 TEST(Mcap, NonMcapInputIsRefusedWithOneLineErrors) {
   constexpr std::size_t kRandomBytes = 4096;
-  TempDir dir;
+  TempDir dir("test_mcap");
   std::mt19937 rng(kSeed);
   std::vector<std::uint8_t> noise(kRandomBytes);
   for (auto& byte : noise) byte = static_cast<std::uint8_t>(rng());

@@ -12,17 +12,6 @@
 
 namespace trep::test_support {
 
-TempDir::TempDir() {
-  char name[] = "/tmp/trep_test_XXXXXX";
-  if (mkdtemp(name) == nullptr) throw std::runtime_error("mkdtemp failed");
-  path_ = name;
-}
-
-TempDir::~TempDir() {
-  std::error_code ec;
-  std::filesystem::remove_all(path_, ec);
-}
-
 std::string binary(const std::string& relative) { return std::string(TREP_BINARY_DIR) + "/" + relative; }
 std::string source(const std::string& relative) { return std::string(TREP_SOURCE_DIR) + "/" + relative; }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "trep/components/process.hpp"
+#include "trep/components/temp_dir.hpp"
 
 namespace trep::test_support {
 
@@ -17,17 +18,7 @@ struct ProgramResult {
   std::string err;
 };
 
-// A temporary folder removed (with its contents) on destruction.
-class TempDir {
- public:
-  TempDir();
-  ~TempDir();
-  const std::string& path() const { return path_; }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
+using trep::TempDir;
 
 std::string binary(const std::string& relative);  // under the build tree
 std::string source(const std::string& relative);  // under the source tree

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "../support/test_model.hpp"
+
 #include <cmath>
 #include <unistd.h>
 
@@ -14,10 +16,7 @@ using namespace trep;
 using trajectory::Vec2;
 
 namespace {
-const model::TrepModel& trep_model() {
-  static const model::TrepModel m = model::load_model(TREP_MODEL_FILE);
-  return m;
-}
+using test_support::trep_model;
 Vec2 start_tip() { return model::tip_position(trep_model().params, 0, trep_model().initial_state.q); }
 
 constexpr double kDigitsTolerance_m = 5e-10;  // model.md gives the centre offsets to 1e-10 m
