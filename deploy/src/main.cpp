@@ -51,7 +51,15 @@ int main(int argc, char** argv) {
       config.clock = clock;
     }
     if (radius > 0) config.radius_m = radius;
-    if (no_logger) config.logger = false;
+    if (no_logger) {
+      config.logger = false;
+      // Friction is identified from a run's log: without the logger, runs that need it cannot start.
+      for (const trep::deploy::RunSpec& run : config.runs)
+        if (run.friction == "identified")
+          throw std::invalid_argument("--no-logger: run '" + run.name +
+                                      "' uses the friction identified from a log (friction: identified)");
+      config.identify_friction_from.clear();
+    }
     if (no_plots) config.plots = false;
     if (domain >= 0) {
       config.domain_id = domain;

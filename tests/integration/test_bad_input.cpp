@@ -85,6 +85,11 @@ TEST(BadInput, DeployConfigErrors) {
   write_file(dir.file("clock.yaml"), "clock: sometimes\nruns: [{law: pivs}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("clock.yaml")}),
                         "clock: expected lockstep or realtime");
+  expect_one_line_error(run_program({binary("deploy/trep_launch"), "--no-logger"}),
+                        "run 'pivs_sr' uses the friction identified from a log");
+  write_file(dir.file("identified.yaml"), "runs: [{law: pivs_sr, friction: identified}]\n");
+  expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("identified.yaml")}),
+                        "runs[0].friction: 'identified' needs friction_identification.from_run");
   write_file(dir.file("timeout.yaml"), "start_timeout_s: -1\nruns: [{law: pivs}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("timeout.yaml")}),
                         "start_timeout_s: must be > 0");
