@@ -1,4 +1,4 @@
-add_library(trep_controller_lib STATIC src/pivs.cpp src/laws.cpp src/friction_model.cpp)
+add_library(trep_controller_lib STATIC src/pivs.cpp src/laws.cpp src/friction_model.cpp src/base_estimator.cpp)
 target_include_directories(trep_controller_lib PUBLIC include)
 target_link_libraries(trep_controller_lib PUBLIC trep_model trep_config)
 

@@ -24,6 +24,7 @@ struct ControllerNode::Impl {
         participant("trep_controller", d),
         command_writer(participant, dds::kCommandTopic, dds::kStreamWriterProfile),
         diagnostics_writer(participant, dds::kDiagnosticsTopic, dds::kStreamWriterProfile),
+        estimate_writer(participant, dds::kBaseEstimateTopic, dds::kStreamWriterProfile),
         plan_reader(participant, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
                     [this](const TrajectoryPlan& msg, const auto&) { on_plan(msg); }),
         state_reader(participant, dds::kPlantStateTopic, dds::kStreamReaderProfile,
@@ -101,7 +102,26 @@ struct ControllerNode::Impl {
     diagnostics.scvs_switched(d.scvs_switched);
     diagnostics.guard_count(guard_count);
     diagnostics_writer.write(diagnostics);
+
+    base_estimator.update(params, state, convert::to_vec3(msg.ddq()), msg.base_ddx_m_s2());
+    if (msg.seq() % kEstimatePeriods == kEstimatePeriods - 1) publish_estimate(msg);
     ++answered;
+  }
+
+  // The base estimate goes out at 10 Hz: it changes slowly and every sample costs the graph.
+  static constexpr std::uint64_t kEstimatePeriods = 100;
+
+  void publish_estimate(const PlantState& msg) {
+    const BaseEstimate e = base_estimator.estimate(params);
+    estimate.seq(msg.seq());
+    estimate.stamp_s(msg.stamp_s());
+    estimate.stiffness_n_m(e.stiffness_n_m);
+    estimate.damping_n_s_m(e.damping_n_s_m);
+    estimate.natural_frequency_hz(e.natural_frequency_hz);
+    estimate.damping_ratio(e.damping_ratio);
+    estimate.samples(e.samples);
+    estimate.valid(e.valid);
+    estimate_writer.write(estimate);
   }
 
   const model::ModelParams params;
@@ -113,12 +133,15 @@ struct ControllerNode::Impl {
   LawOutput out;
   JointCommand command;
   ControllerDiagnostics diagnostics;
+  BaseEstimator base_estimator;
+  trep::BaseEstimate estimate;
   std::uint64_t guard_count = 0;
   std::uint64_t answered = 0;
   // Declaration order = construction order: writers exist before readers can call back.
   dds::Participant participant;
   dds::Writer<JointCommand, JointCommandPubSubType> command_writer;
   dds::Writer<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_writer;
+  dds::Writer<trep::BaseEstimate, BaseEstimatePubSubType> estimate_writer;
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plan_reader;
   dds::Reader<PlantState, PlantStatePubSubType> state_reader;
 };
@@ -133,7 +156,8 @@ int ControllerNode::run() {
   Impl& impl = *impl_;
   const auto timeout = std::chrono::milliseconds(std::llround(impl.options.start_timeout_s * 1000));
   if (!impl.command_writer.wait_for_readers(impl.options.command_readers, timeout) ||
-      !impl.diagnostics_writer.wait_for_readers(impl.options.diagnostics_readers, timeout))
+      !impl.diagnostics_writer.wait_for_readers(impl.options.diagnostics_readers, timeout) ||
+      !impl.estimate_writer.wait_for_readers(impl.options.estimate_readers, timeout))
     throw std::runtime_error(fmt::format("{} of {} command readers and {} of {} diagnostics readers matched within {} s",
                                          impl.command_writer.matched(), impl.options.command_readers,
                                          impl.diagnostics_writer.matched(), impl.options.diagnostics_readers,
@@ -149,6 +173,11 @@ int ControllerNode::run() {
   // Every reliable reader (plant, logger) gets what was written before this process goes away.
   impl.command_writer.wait_for_acknowledgments(std::chrono::seconds(3));
   impl.diagnostics_writer.wait_for_acknowledgments(std::chrono::seconds(3));
+  impl.estimate_writer.wait_for_acknowledgments(std::chrono::seconds(3));
+  const BaseEstimate e = impl.base_estimator.estimate(impl.params);
+  spdlog::info("base estimate: K_b {:.1f} N/m, D_b {:.3f} N s/m: {:.4f} Hz, damping ratio {:.4f} ({} samples{})",
+               e.stiffness_n_m, e.damping_n_s_m, e.natural_frequency_hz, e.damping_ratio, e.samples,
+               e.valid ? "" : ", not yet valid");
   std::lock_guard<std::mutex> lock(impl.mutex);
   spdlog::info("stopping: answered {} states, {} guard activations", impl.answered, impl.guard_count);
   return 0;

@@ -15,7 +15,10 @@ int main(int argc, char** argv) {
   app.add_option("--friction", friction_file,
                  "identified joint friction model (YAML viscous_n_m_s_rad: [3]) for pivs_sr's feed-forward")
       ->check(CLI::ExistingFile);
-  int command_readers = 1, diagnostics_readers = 0;
+  int command_readers = 1, diagnostics_readers = 0, estimate_readers = 0;
+  app.add_option("--estimate-readers", estimate_readers,
+                 "readers of trep/controller/base_estimate that must match before the first answer (default 0)")
+      ->check(CLI::NonNegativeNumber);
   double start_timeout_s = 30;
   app.add_option("--command-readers", command_readers,
                  "readers of the command that must match before the first answer (default 1: the plant)")
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
     if (!friction_file.empty()) options.params.friction = trep::controller::load_friction_model(friction_file);
     options.command_readers = command_readers;
     options.diagnostics_readers = diagnostics_readers;
+    options.estimate_readers = estimate_readers;
     options.start_timeout_s = start_timeout_s;
     trep::controller::ControllerNode node(model.params, options, common.dds());
     return node.run();

@@ -162,7 +162,8 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   graph.start("trajectory", command("trajectory/trep_trajectory", trajectory_args), env);
   std::vector<std::string> controller_args = {
       "--law", run.law, "--command-readers", std::to_string(1 + logger_readers), "--diagnostics-readers",
-      std::to_string(1 + logger_readers), "--start-timeout", fmt::format("{}", config.start_timeout_s)};
+      std::to_string(1 + logger_readers), "--estimate-readers", std::to_string(logger_readers), "--start-timeout",
+      fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   graph.start("controller", command("controller/trep_controller", controller_args), env);
   supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
@@ -234,6 +235,12 @@ int launch(const LaunchConfig& config) {
         metrics = logger::metrics_of(logs.back());
         if (metrics_json({{run.name, metrics}}) != metrics_json({{run.name, r.live}}))
           throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
+        const std::optional<BaseEstimate>& e = logs.back().base_estimate;
+        if (e && e->valid())
+          std::printf("%s: base estimate %.4f Hz, damping ratio %.4f (K_b %.1f N/m, D_b %.3f N s/m; model %.4f Hz)\n",
+                      run.name.c_str(), e->natural_frequency_hz(), e->damping_ratio(), e->stiffness_n_m(),
+                      e->damping_n_s_m(),
+                      std::sqrt(model.params.base_stiffness_n_m / model.params.total_mass_kg()) / (2 * M_PI));
         if (run.name == config.identify_friction_from) {
           const logger::FrictionFit fit = logger::identify_friction(logs.back(), model.params);
           std::ofstream(identified_file) << logger::friction_yaml(fit, r.log_file);

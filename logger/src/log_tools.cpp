@@ -64,6 +64,10 @@ RunLog load_run(const std::string& path) {
     } else if (c.topic == "trep/controller/diagnostics") {
       ok = decode_typed<ControllerDiagnosticsPubSubType>(m, run.diagnostics.emplace_back());
       if (!ok) run.diagnostics.pop_back();
+    } else if (c.topic == "trep/controller/base_estimate") {
+      BaseEstimate e;
+      ok = decode_typed<BaseEstimatePubSubType>(m, e);
+      if (ok && (!run.base_estimate || e.seq() >= run.base_estimate->seq())) run.base_estimate = e;
     } else if (c.topic == "trep/trajectory") {
       TrajectoryPlan msg;
       ok = decode_typed<TrajectoryPlanPubSubType>(m, msg);

@@ -95,7 +95,8 @@ std::vector<TopicSpec> default_topics() {
   return {{dds::kPlantStateTopic, "trep::PlantState", dds::kStreamReaderProfile},
           {dds::kCommandTopic, "trep::JointCommand", dds::kStreamReaderProfile},
           {dds::kDiagnosticsTopic, "trep::ControllerDiagnostics", dds::kStreamReaderProfile},
-          {dds::kTrajectoryTopic, "trep::TrajectoryPlan", dds::kLatchedReaderProfile}};
+          {dds::kTrajectoryTopic, "trep::TrajectoryPlan", dds::kLatchedReaderProfile},
+          {dds::kBaseEstimateTopic, "trep::BaseEstimate", dds::kStreamReaderProfile}};
 }
 
 void validate_topics(const std::vector<TopicSpec>& topics) {

@@ -1,2 +1,3 @@
 trep_add_test(test_pivs SOURCES test_pivs.cpp LIBS trep_controller_lib trep_trajectory_lib trep_plant_sim_lib)
 trep_add_test(test_laws SOURCES test_laws.cpp LIBS trep_controller_lib trep_trajectory_lib trep_plant_sim_lib)
+trep_add_test(test_base_estimator SOURCES test_base_estimator.cpp LIBS trep_controller_lib trep_trajectory_lib trep_plant_sim_lib)

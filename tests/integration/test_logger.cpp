@@ -44,6 +44,12 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
     for (std::uint64_t k = 0; k < kSteps; ++k) EXPECT_EQ(set.count(k), 1u) << topic << " seq " << k;
   }
   EXPECT_TRUE(log.plan.has_value());
+  // The online base estimate is logged and lands within 5 % of the model's sqrt(K_b / H_b).
+  ASSERT_TRUE(log.base_estimate.has_value());
+  EXPECT_TRUE(log.base_estimate->valid());
+  const trep::model::TrepModel model = trep::model::load_model(source("model/trep_r.yaml"));
+  const double f_model = std::sqrt(model.params.base_stiffness_n_m / model.params.total_mass_kg()) / (2 * M_PI);
+  EXPECT_NEAR(log.base_estimate->natural_frequency_hz(), f_model, 0.05 * f_model);
   // The recorded payloads are the DDS serialized data with their encapsulation header.
   trep::mcap::read_file(file, [](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
     ASSERT_GE(m.data.size(), 4u);
@@ -81,6 +87,7 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   EXPECT_EQ(summary.at("counts").at("trep/controller/command").get<int>(), 4000);
   EXPECT_EQ(summary.at("counts").at("trep/controller/diagnostics").get<int>(), 4000);
   EXPECT_EQ(summary.at("counts").at("trep/trajectory").get<int>(), 1);
+  EXPECT_EQ(summary.at("counts").at("trep/controller/base_estimate").get<int>(), 40);
   EXPECT_EQ(summary.at("first_state_seq").get<int>(), 0);
   EXPECT_NEAR(summary.at("first_state_q")[0].get<double>(), 139.6 * M_PI / 180, 1e-12);
 }

@@ -25,6 +25,7 @@ inline constexpr const char* kPlantStateTopic = "trep/plant/state";
 inline constexpr const char* kCommandTopic = "trep/controller/command";
 inline constexpr const char* kDiagnosticsTopic = "trep/controller/diagnostics";
 inline constexpr const char* kTrajectoryTopic = "trep/trajectory";
+inline constexpr const char* kBaseEstimateTopic = "trep/controller/base_estimate";
 
 // QoS profile names in deploy/qos.xml.
 inline constexpr const char* kStreamWriterProfile = "stream_writer";

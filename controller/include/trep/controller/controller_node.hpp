@@ -6,6 +6,7 @@
 #include <string>
 
 #include "trep/components/dds.hpp"
+#include "trep/controller/base_estimator.hpp"
 #include "trep/controller/laws.hpp"
 #include "trep/model/model.hpp"
 
@@ -17,6 +18,7 @@ struct ControllerNodeOptions {
   // Readers that must have matched before the first answer (e.g. the logger), so none misses it.
   int command_readers = 1;
   int diagnostics_readers = 0;
+  int estimate_readers = 0;
   double start_timeout_s = 30;
 };
 

@@ -25,6 +25,7 @@ struct RunLog {
   std::vector<PlantState> states;                  // by seq
   std::vector<ControllerDiagnostics> diagnostics;  // by seq
   std::optional<trajectory::Plan> plan;
+  std::optional<BaseEstimate> base_estimate;       // the last one published
   double motion_end_s = 0;                         // start of the plan's final hold
 };
 

@@ -23,7 +23,7 @@ struct RecorderOptions {
   std::vector<TopicSpec> topics;
 };
 
-// The four topics of shared/docs/interfaces.md.
+// The four topics of shared/docs/interfaces.md and trep/controller/base_estimate.
 std::vector<TopicSpec> default_topics();
 
 // Logger YAML: {compression, chunk_size_bytes, chunk_duration_ms, topics: [{name, type, qos_profile}]}
