@@ -24,7 +24,7 @@ double peak(const json& per_joint) {
 }  // namespace
 
 TEST(LawsGraph, PivsSrMeetsTheGoalOnTheNearSingularVariant) {
-  TempDir dir;
+  TempDir dir("test_laws_graph");
   write_file(dir.file("deploy.yaml"), R"(model: )" + source("model/trep_r.yaml") + R"(
 qos: )" + source("deploy/qos.xml") + R"(
 trajectory: {radius_m: 0.0715}
@@ -64,4 +64,36 @@ runs:
   EXPECT_LT(over.at("hold_rms_base_x_m").get<double>(), 1e-3);
   EXPECT_LT(peak(over.at("max_abs_tau_nm")), 3.0);
   EXPECT_TRUE(processes_on_domain(kDomainNearSingular).empty());
+}
+
+TEST(LawsGraph, PivsSrCompletesTheCircleAtOneMillimetreMargin) {
+  // model.md: at radius 0.073 m (about 1 mm reach margin) plain PIVS diverges; pivs_sr, with the
+  // friction identified from a pivs run of the same circle, must complete it with limited commands.
+  TempDir dir("test_laws_graph");
+  write_file(dir.file("deploy.yaml"), R"(model: )" + source("model/trep_r.yaml") + R"(
+qos: )" + source("deploy/qos.xml") + R"(
+trajectory: {radius_m: 0.073}
+plots: false
+friction_identification: {from_run: pivs}
+runs:
+  - {law: pivs}
+  - {law: pivs_sr, friction: identified}
+)");
+  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", dir.file("deploy.yaml"), "--bin-dir",
+                                         TREP_BINARY_DIR, "--out", dir.path(), "--domain",
+                                         std::to_string(kDomainNearSingular + 1)},
+                                        {}, std::chrono::seconds(300));
+  ASSERT_EQ(run.status, 0) << run.err;
+  const json m = json::parse(read_file(dir.file("metrics.json")));
+  const json& pivs = m.at("pivs");
+  const json& sr = m.at("pivs_sr");
+  // PIVS is violent here: the torque limits (5, 3, 3 N m) are reached.
+  EXPECT_GE(peak(pivs.at("max_abs_tau_nm")), 2.9);
+  // pivs_sr stays on the path with commands well inside the limits.
+  EXPECT_LT(sr.at("max_tip_error_m").get<double>(), 1e-3);
+  EXPECT_LT(sr.at("final_tip_error_m").get<double>(), 1e-4);
+  EXPECT_LT(peak(sr.at("max_abs_tau_nm")), 2.0);
+  EXPECT_LT(peak(sr.at("max_abs_qdd_rad_s2")), 150.0);
+  EXPECT_LT(sr.at("hold_rms_base_x_m").get<double>(), pivs.at("hold_rms_base_x_m").get<double>());
+  EXPECT_TRUE(processes_on_domain(kDomainNearSingular + 1).empty());
 }
