@@ -15,7 +15,7 @@ target_link_libraries(trep_mcap_bench PRIVATE trep_mcap CLI11::CLI11)
 # The recorder process (DDS -> MCAP) and trep-log (info, export, metrics, plot, recover).
 add_library(trep_log_lib STATIC src/decode.cpp src/log_tools.cpp)
 target_include_directories(trep_log_lib PUBLIC include)
-target_link_libraries(trep_log_lib PUBLIC trep_mcap trep_deploy_lib trep_trajectory_msg trep_model trep_idl
+target_link_libraries(trep_log_lib PUBLIC trep_mcap trep_deploy_lib trep_controller_lib trep_trajectory_msg trep_model trep_idl
                       trep_idl_text trep_config fastrtps fastcdr)
 
 add_executable(trep_logger src/main.cpp src/recorder.cpp src/raw_type.cpp)

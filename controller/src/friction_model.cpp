@@ -1,5 +1,7 @@
 #include "trep/controller/friction_model.hpp"
 
+#include <fmt/format.h>
+
 #include "trep/components/config.hpp"
 
 namespace trep::controller {
@@ -14,6 +16,10 @@ FrictionModel load_friction_model(const std::string& path) {
   m.viscous_n_m_s_rad = Vec3(d[0], d[1], d[2]);
   if ((m.viscous_n_m_s_rad.array() < 0).any()) viscous.fail("must be >= 0");
   return m;
+}
+
+std::string friction_model_yaml(const Vec3& d, const std::string& comment) {
+  return fmt::format("# {}\nviscous_n_m_s_rad: [{:.17g}, {:.17g}, {:.17g}]\n", comment, d[0], d[1], d[2]);
 }
 
 }  // namespace trep::controller

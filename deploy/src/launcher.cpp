@@ -199,9 +199,8 @@ std::string friction_file_for(const RunSpec& run, const std::string& identified_
   if (run.friction_scale == 1.0) return source;
   const controller::FrictionModel base = controller::load_friction_model(source);
   const std::string scaled = (std::filesystem::path(output_dir) / ("friction_" + run.name + ".yaml")).string();
-  const model::Vec3 d = base.viscous_n_m_s_rad * run.friction_scale;
-  std::ofstream(scaled) << fmt::format("# {} scaled by {}\nviscous_n_m_s_rad: [{:.17g}, {:.17g}, {:.17g}]\n", source,
-                                       run.friction_scale, d[0], d[1], d[2]);
+  std::ofstream(scaled) << controller::friction_model_yaml(base.viscous_n_m_s_rad * run.friction_scale,
+                                                          fmt::format("{} scaled by {}", source, run.friction_scale));
   return scaled;
 }
 

@@ -14,6 +14,7 @@
 
 #include "trep/components/process.hpp"
 #include "trep/components/temp_dir.hpp"
+#include "trep/controller/friction_model.hpp"
 #include "trep/idl/idl_text.hpp"
 #include "trep/logger/decode.hpp"
 #include "trep/trajectory/plan_message.hpp"
@@ -126,11 +127,9 @@ FrictionFit identify_friction(const RunLog& run, const model::ModelParams& param
 }
 
 std::string friction_yaml(const FrictionFit& fit, const std::string& source) {
-  return fmt::format(
-      "# Joint viscous friction identified from {} ({} periods; R^2 {:.4f} {:.4f} {:.4f})\n"
-      "viscous_n_m_s_rad: [{:.17g}, {:.17g}, {:.17g}]\n",
-      source, fit.samples, fit.r_squared[0], fit.r_squared[1], fit.r_squared[2], fit.viscous_n_m_s_rad[0],
-      fit.viscous_n_m_s_rad[1], fit.viscous_n_m_s_rad[2]);
+  return controller::friction_model_yaml(
+      fit.viscous_n_m_s_rad, fmt::format("Joint viscous friction identified from {} ({} periods; R^2 {:.4f} {:.4f} {:.4f})",
+                                         source, fit.samples, fit.r_squared[0], fit.r_squared[1], fit.r_squared[2]));
 }
 
 void export_csv(const std::string& path, const std::string& topic, std::ostream& out) {

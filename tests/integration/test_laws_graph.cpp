@@ -21,29 +21,33 @@ double peak(const json& per_joint) {
   return m;
 }
 
+// Runs the launcher on the circle of `radius_m` with `runs` (YAML list items) in lockstep, the
+// friction identified from the run named pivs; returns metrics.json.
+json run_laws(double radius_m, const std::string& runs, int domain) {
+  TempDir dir("test_laws_graph");
+  write_file(dir.file("deploy.yaml"), "model: " + source("model/trep_r.yaml") + "\nqos: " + source("deploy/qos.xml") +
+                                          "\ntrajectory: {radius_m: " + std::to_string(radius_m) +
+                                          "}\nplots: false\nfriction_identification: {from_run: pivs}\nruns:\n" + runs);
+  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", dir.file("deploy.yaml"), "--bin-dir",
+                                         TREP_BINARY_DIR, "--out", dir.path(), "--domain", std::to_string(domain)},
+                                        {}, std::chrono::seconds(300));
+  EXPECT_EQ(run.status, 0) << run.err;
+  EXPECT_NE(run.out.find("friction identified from"), std::string::npos) << run.out;
+  EXPECT_TRUE(processes_on_domain(domain).empty());
+  const std::string text = read_file(dir.file("metrics.json"));
+  return text.empty() ? json::object() : json::parse(text);
+}
+
 }  // namespace
 
 TEST(LawsGraph, PivsSrMeetsTheGoalOnTheNearSingularVariant) {
-  TempDir dir("test_laws_graph");
-  write_file(dir.file("deploy.yaml"), R"(model: )" + source("model/trep_r.yaml") + R"(
-qos: )" + source("deploy/qos.xml") + R"(
-trajectory: {radius_m: 0.0715}
-plots: false
-friction_identification: {from_run: pivs}
-runs:
-  - {law: pivs}
+  const json m = run_laws(0.0715, R"(  - {law: pivs}
   - {law: pivs_sr, friction: identified}
   - {law: pivs_sr, name: pivs_sr_x0.5, friction: identified, friction_scale: 0.5}
   - {law: pivs_sr, name: pivs_sr_x1.2, friction: identified, friction_scale: 1.2}
   - {law: pivs_sr, name: pivs_sr_x1.5, friction: identified, friction_scale: 1.5}
-)");
-  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", dir.file("deploy.yaml"), "--bin-dir",
-                                         TREP_BINARY_DIR, "--out", dir.path(), "--domain",
-                                         std::to_string(kDomainNearSingular)},
-                                        {}, std::chrono::seconds(300));
-  ASSERT_EQ(run.status, 0) << run.err;
-  EXPECT_NE(run.out.find("friction identified from"), std::string::npos) << run.out;
-  const json m = json::parse(read_file(dir.file("metrics.json")));
+)", kDomainNearSingular);
+  ASSERT_TRUE(m.contains("pivs_sr_x1.5"));
   const json& pivs = m.at("pivs");
   // model.md: plain PIVS gets violent here (peak |q''| ~87 rad/s^2, |tau| ~3.5 N m).
   EXPECT_GT(peak(pivs.at("max_abs_qdd_rad_s2")), 60.0);
@@ -63,28 +67,13 @@ runs:
   EXPECT_LT(over.at("max_tip_error_m").get<double>(), 5e-3);
   EXPECT_LT(over.at("hold_rms_base_x_m").get<double>(), 1e-3);
   EXPECT_LT(peak(over.at("max_abs_tau_nm")), 3.0);
-  EXPECT_TRUE(processes_on_domain(kDomainNearSingular).empty());
 }
 
 TEST(LawsGraph, PivsSrCompletesTheCircleAtOneMillimetreMargin) {
   // model.md: at radius 0.073 m (about 1 mm reach margin) plain PIVS diverges; pivs_sr, with the
   // friction identified from a pivs run of the same circle, must complete it with limited commands.
-  TempDir dir("test_laws_graph");
-  write_file(dir.file("deploy.yaml"), R"(model: )" + source("model/trep_r.yaml") + R"(
-qos: )" + source("deploy/qos.xml") + R"(
-trajectory: {radius_m: 0.073}
-plots: false
-friction_identification: {from_run: pivs}
-runs:
-  - {law: pivs}
-  - {law: pivs_sr, friction: identified}
-)");
-  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", dir.file("deploy.yaml"), "--bin-dir",
-                                         TREP_BINARY_DIR, "--out", dir.path(), "--domain",
-                                         std::to_string(kDomainNearSingular + 1)},
-                                        {}, std::chrono::seconds(300));
-  ASSERT_EQ(run.status, 0) << run.err;
-  const json m = json::parse(read_file(dir.file("metrics.json")));
+  const json m = run_laws(0.073, "  - {law: pivs}\n  - {law: pivs_sr, friction: identified}\n", kDomainNearSingular + 1);
+  ASSERT_TRUE(m.contains("pivs_sr"));
   const json& pivs = m.at("pivs");
   const json& sr = m.at("pivs_sr");
   // PIVS is violent here: the torque limits (5, 3, 3 N m) are reached.
@@ -95,5 +84,4 @@ runs:
   EXPECT_LT(peak(sr.at("max_abs_tau_nm")), 2.0);
   EXPECT_LT(peak(sr.at("max_abs_qdd_rad_s2")), 150.0);
   EXPECT_LT(sr.at("hold_rms_base_x_m").get<double>(), pivs.at("hold_rms_base_x_m").get<double>());
-  EXPECT_TRUE(processes_on_domain(kDomainNearSingular + 1).empty());
 }

@@ -9,4 +9,6 @@
 namespace trep::controller {
 // Throws config::ConfigError naming the key (missing, non-finite, negative).
 FrictionModel load_friction_model(const std::string& path);
+// The file text load_friction_model reads back exactly; `comment` (one line) says where it came from.
+std::string friction_model_yaml(const Vec3& viscous_n_m_s_rad, const std::string& comment);
 }  // namespace trep::controller
