@@ -69,6 +69,23 @@
       </qos>
     </data_reader>
 
+    <!-- An observer that must never slow the graph (the recorder with reliability: best_effort):
+         a reliable writer does not wait for it, and it costs a fraction of a reliable reader. -->
+    <data_reader profile_name="stream_reader_best_effort">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>5000</max_samples>
+          <allocated_samples>200</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+
     <!-- The trajectory plan: published once, delivered to late joiners. -->
     <data_writer profile_name="latched_writer">
       <topic>

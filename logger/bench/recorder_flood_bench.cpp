@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <thread>
 
@@ -28,8 +29,33 @@ using Clock = std::chrono::steady_clock;
 
 // The scenario publishes state, command and diagnostics once per 1 ms period.
 constexpr double kScenarioRate_msg_s = 3000.0;
+// Warm-up samples carry seq >= this, flood samples 0, 1, ...: the two are counted apart.
+constexpr std::uint64_t kWarmupSeq = 1ull << 62;
 
-int run(double multiple, double duration_s, int domain, const std::string& compression, const trep::CommonOptions& common) {
+void fill(trep::PlantState& msg, std::uint64_t seq, std::uint64_t k) {
+  msg.seq(seq);
+  msg.stamp_s(static_cast<double>(k) * 1e-3);
+  msg.q({std::sin(k * 1e-3), std::cos(k * 1e-3), 0.5});
+  msg.base_x_m(1e-3 * std::sin(k * 0.02));
+}
+
+// Where the missing sequence numbers are: the first few gaps as [first, last] ranges.
+void print_gaps(const std::set<std::uint64_t>& seqs, std::uint64_t sent) {
+  std::uint64_t expected = 0, gaps = 0;
+  auto report = [&](std::uint64_t first, std::uint64_t last) {
+    if (++gaps <= 8) std::printf("    missing     [%llu, %llu]\n", static_cast<unsigned long long>(first), static_cast<unsigned long long>(last));
+  };
+  for (std::uint64_t s : seqs) {
+    if (s >= sent) break;
+    if (s > expected) report(expected, s - 1);
+    expected = s + 1;
+  }
+  if (expected < sent) report(expected, sent - 1);
+  if (gaps > 8) std::printf("    ... %llu gaps in all\n", static_cast<unsigned long long>(gaps));
+}
+
+int run(double multiple, double duration_s, int domain, const std::string& compression, bool best_effort,
+        const trep::CommonOptions& common) {
   const fs::path build_dir = fs::canonical("/proc/self/exe").parent_path().parent_path();
   const trep::TempDir tmp("trep_flood");
   const fs::path dir = tmp.path();
@@ -37,61 +63,78 @@ int run(double multiple, double duration_s, int domain, const std::string& compr
   trep::dds::DdsOptions dds = common.dds();
   dds.domain_id = domain;
   int status = 0;
-  std::uint64_t sent = 0;
+  std::uint64_t sent = 0, warmup_sent = 0;
   double wall_s = 0;
   {
-    trep::ChildProcess logger("trep_logger",
-                              {(build_dir / "logger/trep_logger").string(), "--out", file, "--domain",
-                               std::to_string(domain), "--qos", dds.qos_file, "--compression", compression},
-                              {{"TREP_DOMAIN", std::to_string(domain)}}, (dir / "logger.out").string(),
-                              (dir / "logger.err").string());
+    std::vector<std::string> argv{(build_dir / "logger/trep_logger").string(), "--out", file, "--domain",
+                                  std::to_string(domain), "--qos", dds.qos_file, "--compression", compression};
+    if (best_effort) argv.push_back("--best-effort");
+    trep::ChildProcess logger("trep_logger", argv, {{"TREP_DOMAIN", std::to_string(domain)}},
+                              (dir / "logger.out").string(), (dir / "logger.err").string());
     trep::dds::Participant participant("trep_flood", dds);
     trep::dds::Writer<trep::PlantState, trep::PlantStatePubSubType> writer(participant, trep::dds::kPlantStateTopic,
                                                                           trep::dds::kStreamWriterProfile);
     if (!writer.wait_for_readers(1, std::chrono::seconds(20))) throw std::runtime_error("the logger did not match");
+    // The writer matching the reader does not mean the reader has matched the writer yet: a flood
+    // sent into that gap is lost (best-effort) or repaired by the thousand (reliable). Warm up at
+    // the scenario's 1 kHz until a reliable recorder acknowledges, or for 0.5 s (best-effort).
+    trep::PlantState msg;
+    const auto warmup_end = Clock::now() + std::chrono::seconds(best_effort ? 0 : 10) + std::chrono::milliseconds(500);
+    for (bool acknowledged = false; !acknowledged && Clock::now() < warmup_end; ++warmup_sent) {
+      fill(msg, kWarmupSeq + warmup_sent, warmup_sent);
+      if (!writer.write(msg)) throw std::runtime_error("warm-up write failed");
+      acknowledged = !best_effort && writer.wait_for_acknowledgments(std::chrono::milliseconds(1));
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
     const double rate = kScenarioRate_msg_s * multiple;
     const auto total = static_cast<std::uint64_t>(rate * duration_s);
     const auto period = std::chrono::duration<double>(1.0 / rate);
-    trep::PlantState msg;
     const auto start = Clock::now();
     for (; sent < total && !trep::Shutdown::requested(); ++sent) {
       // Paced in bursts of 100 so the pacing costs little.
       if (sent % 100 == 0)
         std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(sent)));
-      msg.seq(sent);
-      msg.stamp_s(static_cast<double>(sent) * 1e-3);
-      msg.q({std::sin(sent * 1e-3), std::cos(sent * 1e-3), 0.5});
-      msg.base_x_m(1e-3 * std::sin(sent * 0.02));
+      fill(msg, sent, sent);
       if (!writer.write(msg)) throw std::runtime_error(fmt::format("write {} failed", sent));
     }
     wall_s = std::chrono::duration<double>(Clock::now() - start).count();
     writer.wait_for_acknowledgments(std::chrono::seconds(10));
+    // A best-effort reader acknowledges nothing: give it time to take what is still queued.
+    if (best_effort) std::this_thread::sleep_for(std::chrono::milliseconds(500));
     status = logger.stop(std::chrono::seconds(10));
   }
   std::set<std::uint64_t> seqs;
-  std::uint64_t payload_bytes = 0;
+  std::uint64_t payload_bytes = 0, warmup_recorded = 0;
   trep::mcap::FileInfo info;
   if (fs::exists(file)) {
     info = trep::mcap::read_file(file, [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
       if (c.topic != trep::dds::kPlantStateTopic || m.data.size() < 12) return;
       std::uint64_t seq = 0;
       std::memcpy(&seq, m.data.data() + 4, sizeof seq);  // first member after the encapsulation header
-      seqs.insert(seq);
+      if (seq >= kWarmupSeq)
+        ++warmup_recorded;
+      else
+        seqs.insert(seq);
       payload_bytes += m.data.size();
     });
   }
   const std::uint64_t file_bytes = fs::exists(file) ? fs::file_size(file) : 0;
   if (status != 0) throw std::runtime_error(fmt::format("trep_logger ended with {}", trep::ChildProcess::describe(status)));
-  std::printf("\nrecorder flood: %.0fx the scenario's %.0f msg/s, %s chunks, domain %d\n", multiple, kScenarioRate_msg_s,
-              compression.c_str(), domain);
+  std::printf("\nrecorder flood: %.0fx the scenario's %.0f msg/s, %s recorder, %s chunks, domain %d\n", multiple,
+              kScenarioRate_msg_s, best_effort ? "best-effort" : "reliable", compression.c_str(), domain);
+  std::printf("  warm-up       %10llu messages at 1 kHz, %llu recorded\n", static_cast<unsigned long long>(warmup_sent),
+              static_cast<unsigned long long>(warmup_recorded));
   std::printf("  sent          %10llu messages in %.3f s = %.0f msg/s (target %.0f)\n",
               static_cast<unsigned long long>(sent), wall_s, sent / wall_s, kScenarioRate_msg_s * multiple);
   std::printf("  recorded      %10zu distinct, %llu in the file, complete %s\n", seqs.size(),
               static_cast<unsigned long long>(info.messages), info.complete ? "yes" : "NO");
   std::printf("  drops         %10llu\n", static_cast<unsigned long long>(sent - seqs.size()));
+  print_gaps(seqs, sent);
   std::printf("  file          %10llu bytes for %llu payload bytes: compression ratio %.2f\n",
               static_cast<unsigned long long>(file_bytes), static_cast<unsigned long long>(payload_bytes),
               file_bytes ? static_cast<double>(payload_bytes) / file_bytes : 0.0);
+  std::ifstream logger_out(dir / "logger.out");
+  for (std::string line; std::getline(logger_out, line);) std::printf("  | %s\n", line.c_str());
   return seqs.size() == sent ? 0 : 1;
 }
 
@@ -110,7 +153,9 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", duration_s, "flood duration (default 5)")->check(CLI::PositiveNumber);
   app.add_option("--flood-domain", domain, "private DDS domain (default 160)")->check(CLI::Range(0, 232));
   app.add_option("--compression", compression, "zstd, lz4 or none")->check(CLI::IsMember({"zstd", "lz4", "none"}));
+  bool best_effort = false;
+  app.add_flag("--best-effort", best_effort, "run the recorder with --best-effort (default: reliable, as in lockstep)");
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_logger_flood_bench", common,
-                        [&] { return run(multiple, duration_s, domain, compression, common); });
+                        [&] { return run(multiple, duration_s, domain, compression, best_effort, common); });
 }

@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--chunk-bytes", chunk_bytes, "close a chunk at this uncompressed size (default 1 MiB)")
       ->check(CLI::Range(1024L, 1L << 30));
+  bool best_effort = false;
+  app.add_flag("--best-effort", best_effort,
+               "read the stream topics best-effort: never slows a writer, may miss samples (counted; overrides the config)");
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_logger", common, [&] {
     trep::logger::RecorderOptions options;
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
     if (!config_file.empty()) trep::logger::load_recorder_config(config_file, options);
     if (!compression.empty()) options.writer.compression = trep::mcap::parse_compression(compression);
     if (chunk_ms > 0) options.writer.chunk_duration_ns = static_cast<std::uint64_t>(chunk_ms * 1e6);
+    if (best_effort) options.best_effort = true;
     if (chunk_bytes > 0) options.writer.chunk_size_bytes = static_cast<std::size_t>(chunk_bytes);
     return trep::logger::run_recorder(options, common.dds());
   });

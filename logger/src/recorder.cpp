@@ -52,7 +52,9 @@ std::map<std::string, std::string> qos_metadata(const fdds::DataReaderQos& qos, 
           {"history", keep_all ? "KEEP_ALL" : fmt::format("KEEP_LAST {}", qos.history().depth)}};
 }
 
-// Writes every sample of one topic into the shared MCAP writer.
+// Writes every sample of one topic into the shared MCAP writer, and counts what it missed from
+// the gaps in each writer's sequence numbers: that covers transport losses, a full history and
+// samples a writer dropped, in either reliability, and never counts a reliable repair.
 class TopicRecorder : public fdds::DataReaderListener {
  public:
   TopicRecorder(std::string topic, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex)
@@ -64,29 +66,39 @@ class TopicRecorder : public fdds::DataReaderListener {
       if (!info.valid_data) continue;
       const std::uint64_t received = to_ns(info.reception_timestamp);
       std::lock_guard<std::mutex> lock(writer_mutex_);
+      count_sequence(info.sample_identity);
       writer_.write(channel_, sequence_++, received != 0 ? received : wall_ns(), to_ns(info.source_timestamp),
                     sample_.bytes.data(), sample_.bytes.size());
     }
   }
-  void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& status) override {
-    lost_ += status.total_count_change;
-  }
-  void on_sample_rejected(fdds::DataReader*, const fdds::SampleRejectedStatus& status) override {
-    lost_ += status.total_count_change;
-  }
 
   const std::string& topic() const { return topic_; }
   std::uint32_t received() const { return sequence_; }
-  std::uint64_t lost() const { return lost_; }
+  // Samples missing between the first and the last one received from each writer.
+  std::uint64_t missed() const { return missed_; }
+  // Samples a writer had published before the first one recorded (it started before the match).
+  std::uint64_t before_first() const { return before_first_; }
 
  private:
+  void count_sequence(const eprosima::fastrtps::rtps::SampleIdentity& id) {
+    const std::uint64_t seq = id.sequence_number().to64long();
+    auto [last, first_sample] = last_sequence_.try_emplace(id.writer_guid(), seq);
+    if (first_sample) {
+      before_first_ += seq > 1 ? seq - 1 : 0;
+      return;
+    }
+    if (seq > last->second + 1) missed_ += seq - last->second - 1;
+    if (seq > last->second) last->second = seq;
+  }
+
   const std::string topic_;
   const std::uint16_t channel_;
   mcap::Writer& writer_;
   std::mutex& writer_mutex_;
   RawSample sample_;
   std::uint32_t sequence_ = 0;  // MCAP sequence: per channel, from 0
-  std::atomic<std::uint64_t> lost_{0};
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::uint64_t> last_sequence_;  // per writer
+  std::uint64_t missed_ = 0, before_first_ = 0;
 };
 
 }  // namespace
@@ -111,7 +123,13 @@ void validate_topics(const std::vector<TopicSpec>& topics) {
 
 void load_recorder_config(const std::string& path, RecorderOptions& options) {
   const config::Node root = config::Node::load_file(path);
-  root.expect_only({"compression", "chunk_size_bytes", "chunk_duration_ms", "topics"});
+  root.expect_only({"compression", "chunk_size_bytes", "chunk_duration_ms", "reliability", "topics"});
+  if (root.has("reliability")) {
+    const std::string reliability = root["reliability"].as_string();
+    if (reliability != "reliable" && reliability != "best_effort")
+      root["reliability"].fail("must be reliable or best_effort, not '" + reliability + "'");
+    options.best_effort = reliability == "best_effort";
+  }
   if (root.has("compression")) {
     try {
       options.writer.compression = mcap::parse_compression(root["compression"].as_string());
@@ -154,7 +172,9 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   std::map<std::string, std::uint16_t> schema_of_type;
   std::vector<std::unique_ptr<TopicRecorder>> recorders;
   std::vector<fdds::DataReader*> readers;
-  for (const TopicSpec& t : options.topics) {
+  for (const TopicSpec& spec : options.topics) {
+    TopicSpec t = spec;
+    if (options.best_effort && t.qos_profile == dds::kStreamReaderProfile) t.qos_profile = dds::kStreamBestEffortReaderProfile;
     auto schema = schema_of_type.find(t.type_name);
     if (schema == schema_of_type.end())
       schema = schema_of_type.emplace(t.type_name, writer.add_schema(t.type_name, "omgidl", idl::idl_text())).first;
@@ -166,7 +186,8 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
                                                          t.qos_profile, recorders.back().get());
     readers.push_back(reader);
   }
-  spdlog::info("recording {} topics to {} ({} chunks of at most {} ms)", options.topics.size(), options.output_file,
+  spdlog::info("recording {} topics {} to {} ({} chunks of at most {} ms)", options.topics.size(),
+               options.best_effort ? "best-effort" : "reliably", options.output_file,
                options.writer.compression == mcap::Compression::Zstd  ? "zstd"
                : options.writer.compression == mcap::Compression::Lz4 ? "lz4"
                                                                       : "uncompressed",
@@ -188,16 +209,19 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
     std::lock_guard<std::mutex> lock(writer_mutex);
     writer.close();
   }
-  std::uint64_t total = 0, lost = 0;
+  std::uint64_t total = 0, missed = 0;
   for (const auto& r : recorders) {
     total += r->received();
-    lost += r->lost();
+    missed += r->missed();
   }
   std::printf("logger: %s: %llu messages\n", writer.final_path().c_str(), static_cast<unsigned long long>(total));
-  for (const auto& r : recorders)
-    std::printf("logger:   %-32s %8u%s\n", r->topic().c_str(), r->received(),
-                r->lost() ? fmt::format("  ({} missed)", r->lost()).c_str() : "");
-  if (lost > 0) std::printf("logger: %llu samples missed\n", static_cast<unsigned long long>(lost));
+  for (const auto& r : recorders) {
+    std::string note;
+    if (r->missed()) note += fmt::format("  ({} missed)", r->missed());
+    if (r->before_first()) note += fmt::format("  ({} published before the first recorded)", r->before_first());
+    std::printf("logger:   %-32s %8u%s\n", r->topic().c_str(), r->received(), note.c_str());
+  }
+  if (missed > 0) std::printf("logger: %llu samples missed\n", static_cast<unsigned long long>(missed));
   std::fflush(stdout);
   return 0;
 }

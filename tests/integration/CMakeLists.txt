@@ -16,7 +16,7 @@ trep_add_test(test_loopback_only SOURCES test_loopback_only.cpp LIBS trep_test_s
 add_dependencies(test_loopback_only ${graph_programs})
 # Runs alone: its SIGKILL test measures the recorder's flush timing, which other tests' load would blur.
 add_executable(test_logger test_logger.cpp)
-target_link_libraries(test_logger PRIVATE trep_test_support trep_log_lib nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_link_libraries(test_logger PRIVATE trep_test_support trep_log_lib trep_dds nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_logger PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_logger ${graph_programs} trep-log)
 gtest_discover_tests(test_logger PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

@@ -90,6 +90,9 @@ TEST(BadInput, DeployConfigErrors) {
   write_file(dir.file("identified.yaml"), "runs: [{law: pivs_sr, friction: identified}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("identified.yaml")}),
                         "runs[0].friction: 'identified' needs friction_identification.from_run");
+  write_file(dir.file("logger.yaml"), "reliability: sometimes\n");
+  expect_one_line_error(run_program({binary("logger/trep_logger"), "--config", dir.file("logger.yaml")}),
+                        "reliability: must be reliable or best_effort");
   write_file(dir.file("timeout.yaml"), "start_timeout_s: -1\nruns: [{law: pivs}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("timeout.yaml")}),
                         "start_timeout_s: must be > 0");

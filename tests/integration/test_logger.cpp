@@ -1,15 +1,20 @@
 // The logger in the real graph: every sample recorded once, a complete indexed file whose metrics
-// equal the run's, crash safety under SIGKILL, the reference TypeScript reader, trep-log's errors.
+// equal the run's, crash safety under SIGKILL, a stalled recorder (reliable: back-pressure, no loss;
+// best-effort: exact miss count), the reference TypeScript reader, trep-log's errors.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <trepPubSubTypes.h>
 
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <thread>
 
 #include "../support/programs.hpp"
+#include "trep/components/dds.hpp"
 #include "trep/logger/log_tools.hpp"
 #include "trep/logger/mcap.hpp"
 
@@ -20,9 +25,101 @@ namespace {
 
 constexpr int kDomainRecording = 76;
 constexpr int kDomainKill = 77;
+constexpr int kDomainStallReliable = 79;
+constexpr int kDomainStallBestEffort = 80;
 constexpr double kMaxUnflushed_s = 0.100;  // the chunk duration bound of the issue
 
+// A writer in this process floods a real trep_logger that is stopped (SIGSTOP) for `stall`.
+struct StallRun {
+  std::uint64_t sent = 0;
+  double stalled_writes_s = 0;            // how long the writes during the stall took
+  std::multiset<std::uint64_t> recorded;  // PlantState.seq of every state in the file
+  std::string logger_out;
+  int logger_status = -1;
+};
+
+StallRun record_through_a_stall(int domain, bool best_effort, std::chrono::milliseconds stall) {
+  using namespace std::chrono;
+  TempDir dir;
+  const std::string file = dir.file("stall.mcap");
+  std::vector<std::string> argv{binary("logger/trep_logger"), "--out", file, "--domain", std::to_string(domain)};
+  if (best_effort) argv.push_back("--best-effort");
+  StallRun run;
+  {
+    trep::ChildProcess logger("trep_logger", argv, {{"TREP_DOMAIN", std::to_string(domain)}}, dir.file("out"),
+                              dir.file("err"));
+    trep::dds::DdsOptions dds{domain, source("deploy/qos.xml")};
+    trep::dds::Participant participant("test_stall", dds);
+    trep::dds::Writer<trep::PlantState, trep::PlantStatePubSubType> writer(participant, trep::dds::kPlantStateTopic,
+                                                                          trep::dds::kStreamWriterProfile);
+    if (!writer.wait_for_readers(1, seconds(20))) throw std::runtime_error("the logger did not match");
+    trep::PlantState msg;
+    auto send = [&](std::uint64_t n, microseconds pause) {
+      for (std::uint64_t k = 0; k < n; ++k, ++run.sent) {
+        msg.seq(run.sent);
+        if (!writer.write(msg)) throw std::runtime_error("write " + std::to_string(run.sent) + " failed");
+        if (pause.count() > 0) std::this_thread::sleep_for(pause);
+      }
+    };
+    send(500, milliseconds(1));  // the scenario's pace, until the logger's reader has matched too
+    logger.send_signal(SIGSTOP);
+    // A future joins in its destructor: the logger is resumed even if a write throws.
+    auto resume = std::async(std::launch::async, [&] {
+      std::this_thread::sleep_for(stall);
+      logger.send_signal(SIGCONT);
+    });
+    const auto t0 = steady_clock::now();
+    send(30000, microseconds(0));  // more than the shared-memory port queue (8192) and the history (5000)
+    run.stalled_writes_s = duration<double>(steady_clock::now() - t0).count();
+    resume.get();
+    send(500, milliseconds(1));
+    writer.wait_for_acknowledgments(seconds(10));
+    run.logger_status = logger.stop(seconds(10));
+  }
+  run.logger_out = read_file(dir.file("out"));
+  trep::mcap::read_file(file, [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
+    if (c.topic != trep::dds::kPlantStateTopic || m.data.size() < 12) return;
+    std::uint64_t seq = 0;
+    std::memcpy(&seq, m.data.data() + 4, sizeof seq);  // PlantState.seq, after the encapsulation header
+    run.recorded.insert(seq);
+  });
+  return run;
+}
+
 }  // namespace
+
+TEST(Logger, ReliableRecorderBackPressuresAStallAndLosesNothing) {
+  const DomainShmGuard shm_guard{kDomainStallReliable};
+  const StallRun run = record_through_a_stall(kDomainStallReliable, false, std::chrono::milliseconds(300));
+  ASSERT_EQ(run.logger_status, 0) << run.logger_out;
+  EXPECT_GE(run.stalled_writes_s, 0.25) << "the writer should have waited for the stopped logger";
+  EXPECT_EQ(run.recorded.size(), run.sent);
+  for (std::uint64_t k = 0; k < run.sent; ++k) ASSERT_EQ(run.recorded.count(k), 1u) << "seq " << k;
+  EXPECT_EQ(run.logger_out.find("missed"), std::string::npos) << run.logger_out;
+  EXPECT_EQ(run.logger_out.find("before the first"), std::string::npos) << run.logger_out;
+  EXPECT_TRUE(processes_on_domain(kDomainStallReliable).empty());
+}
+
+TEST(Logger, BestEffortRecorderNeverBlocksAndCountsExactlyWhatItMissed) {
+  const DomainShmGuard shm_guard{kDomainStallBestEffort};
+  const StallRun run = record_through_a_stall(kDomainStallBestEffort, true, std::chrono::milliseconds(1000));
+  ASSERT_EQ(run.logger_status, 0) << run.logger_out;
+  // Fast DDS holds a write once, ~0.3 s, when the stopped reader's shared-memory port is full; it
+  // never waits for the reader itself.
+  EXPECT_LT(run.stalled_writes_s, 0.6) << "a best-effort reader must not hold the writer for the stall";
+  std::smatch m;
+  const std::regex state_line(R"(trep/plant/state\s+(\d+)(?:\s+\((\d+) missed\))?(?:\s+\((\d+) published before)?)");
+  ASSERT_TRUE(std::regex_search(run.logger_out, m, state_line)) << run.logger_out;
+  const std::uint64_t received = std::stoull(m[1]);
+  const std::uint64_t missed = m[2].matched ? std::stoull(m[2]) : 0;
+  const std::uint64_t before_first = m[3].matched ? std::stoull(m[3]) : 0;
+  EXPECT_EQ(received, run.recorded.size());
+  EXPECT_EQ(std::set<std::uint64_t>(run.recorded.begin(), run.recorded.end()).size(), run.recorded.size());
+  EXPECT_GT(missed, 1000u) << "the stall overflowed the port queue: samples were lost\n" << run.logger_out;
+  EXPECT_EQ(received + missed + before_first, run.sent) << run.logger_out;
+  EXPECT_NE(run.logger_out.find("samples missed"), std::string::npos) << run.logger_out;
+  EXPECT_TRUE(processes_on_domain(kDomainStallBestEffort).empty());
+}
 
 TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   TempDir out;

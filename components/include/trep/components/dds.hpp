@@ -30,6 +30,7 @@ inline constexpr const char* kBaseEstimateTopic = "trep/controller/base_estimate
 // QoS profile names in deploy/qos.xml.
 inline constexpr const char* kStreamWriterProfile = "stream_writer";
 inline constexpr const char* kStreamReaderProfile = "stream_reader";
+inline constexpr const char* kStreamBestEffortReaderProfile = "stream_reader_best_effort";
 inline constexpr const char* kLatchedWriterProfile = "latched_writer";
 inline constexpr const char* kLatchedReaderProfile = "latched_reader";
 

@@ -21,12 +21,16 @@ struct RecorderOptions {
   std::string output_file;   // the final .mcap path (written as .mcap.active until closed)
   mcap::WriterOptions writer;
   std::vector<TopicSpec> topics;
+  // Stream topics read best-effort: the recorder never back-pressures a writer and costs less per
+  // sample, but may miss samples (counted from the writers' sequence numbers). Reliable by default.
+  bool best_effort = false;
 };
 
 // The four topics of shared/docs/interfaces.md and trep/controller/base_estimate.
 std::vector<TopicSpec> default_topics();
 
-// Logger YAML: {compression, chunk_size_bytes, chunk_duration_ms, topics: [{name, type, qos_profile}]}
+// Logger YAML: {compression, chunk_size_bytes, chunk_duration_ms, reliability: reliable | best_effort,
+//               topics: [{name, type, qos_profile}]}
 // (extra topics are added to the defaults; names must start with "trep/" and types exist in the IDL).
 // Throws config::ConfigError naming the key.
 void load_recorder_config(const std::string& path, RecorderOptions& options);
