@@ -27,6 +27,7 @@
 #include "trep/components/app.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
+#include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/components/temp_dir.hpp"
 #include "trep/controller/laws.hpp"
@@ -391,22 +392,6 @@ ScenarioResult run_scenario(const fs::path& build_dir, int domain, bool with_log
   return result;
 }
 
-// Fast DDS shared-memory port files of `domain` (ports 7400 + 250 d ... + 249).
-std::vector<std::string> shm_port_files(int domain) {
-  const int first = 7400 + 250 * domain;
-  std::vector<std::string> found;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator("/dev/shm", ec)) {
-    const std::string name = entry.path().filename().string();
-    for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"}) {
-      if (name.rfind(prefix, 0) != 0) continue;
-      const int port = std::atoi(name.c_str() + prefix.size());
-      if (port >= first && port < first + 250) found.push_back(name);
-    }
-  }
-  return found;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Report
 
@@ -544,9 +529,9 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                   verdict(r.ns.median <= kEveryLawTargetNs && r.allocations == 0));
   }
 
-  std::vector<std::string> leftovers = shm_port_files(dds.domain_id);
+  std::vector<std::string> leftovers = trep::shm_port_files(dds.domain_id);
   if (options.wants("scenario")) {
-    const std::vector<std::string> more = shm_port_files(dds.domain_id + 1);
+    const std::vector<std::string> more = trep::shm_port_files(dds.domain_id + 1);
     leftovers.insert(leftovers.end(), more.begin(), more.end());
   }
   // Our own participant is gone only after run_pingpong returned, so this sees the final state.

@@ -18,6 +18,7 @@
 #include "trep/components/app.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
+#include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/components/temp_dir.hpp"
 #include "trep/logger/mcap.hpp"
@@ -135,6 +136,9 @@ int run(double multiple, double duration_s, int domain, const std::string& compr
               file_bytes ? static_cast<double>(payload_bytes) / file_bytes : 0.0);
   std::ifstream logger_out(dir / "logger.out");
   for (std::string line; std::getline(logger_out, line);) std::printf("  | %s\n", line.c_str());
+  if (const auto leftovers = trep::shm_port_files(domain); !leftovers.empty())
+    std::printf("  warning: %zu Fast DDS port file(s) of domain %d left in /dev/shm (e.g. %s)\n", leftovers.size(), domain,
+                leftovers.front().c_str());
   return seqs.size() == sent ? 0 : 1;
 }
 

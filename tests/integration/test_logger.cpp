@@ -128,6 +128,8 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   const std::string file = out.file("pivs.mcap");
   EXPECT_NE(run.out.find(file), std::string::npos) << "the run says where the file went:\n" << run.out;
   EXPECT_NE(run.out.find("trep/plant/state"), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("missed"), std::string::npos) << "lockstep lets the logger miss nothing:\n" << run.out;
+  EXPECT_EQ(run.out.find("before the first"), std::string::npos) << run.out;
 
   std::map<std::string, std::multiset<std::uint64_t>> seqs;
   const trep::logger::RunLog log = trep::logger::load_run(file);

@@ -28,7 +28,7 @@ TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
   ASSERT_EQ(second.result.status, 0) << second.result.err;
   EXPECT_TRUE(processes_on_domain(kDomainDeterminism).empty()) << "processes left running";
   EXPECT_EQ(first.metrics_text, second.metrics_text) << "lockstep runs must be deterministic";
-  EXPECT_TRUE(shm_files_of_domain(kDomainDeterminism).empty()) << "a clean run leaves no shared-memory ports";
+  EXPECT_TRUE(trep::shm_port_files(kDomainDeterminism).empty()) << "a clean run leaves no shared-memory ports";
 
   const json metrics = json::parse(first.metrics_text);
   const json& pivs = metrics.at("pivs");
@@ -112,5 +112,5 @@ TEST(ScenarioGraph, CtrlCStopsEverythingCleanly) {
   ASSERT_TRUE(status.has_value());
   EXPECT_EQ(*status, 130) << read_file(out.file("err"));
   EXPECT_TRUE(processes_on_domain(kDomainInterrupt).empty()) << "processes left running";
-  EXPECT_TRUE(shm_files_of_domain(kDomainInterrupt).empty()) << "a clean stop releases its shared memory";
+  EXPECT_TRUE(trep::shm_port_files(kDomainInterrupt).empty()) << "a clean stop releases its shared memory";
 }

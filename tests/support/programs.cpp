@@ -93,24 +93,9 @@ std::vector<pid_t> processes_on_domain(int domain) {
   return found;
 }
 
-std::vector<std::string> shm_files_of_domain(int domain) {
-  const int first_port = 7400 + 250 * domain;
-  std::vector<std::string> found;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm", ec)) {
-    const std::string name = entry.path().filename().string();
-    for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"}) {
-      if (name.rfind(prefix, 0) != 0) continue;
-      const int port = std::atoi(name.c_str() + prefix.size());
-      if (port >= first_port && port < first_port + 250) found.push_back(entry.path().string());
-    }
-  }
-  return found;
-}
-
 void clean_shm_of_domain(int domain) {
   run_program({"/usr/bin/fastdds", "shm", "clean"}, {}, std::chrono::seconds(30));
-  for (const std::string& f : shm_files_of_domain(domain)) std::filesystem::remove(f);
+  for (const std::string& f : trep::shm_port_files(domain)) std::filesystem::remove(f);
 }
 
 }  // namespace trep::test_support

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "trep/components/process.hpp"
+#include "trep/components/shm_files.hpp"
 #include "trep/components/temp_dir.hpp"
 
 namespace trep::test_support {
@@ -45,8 +46,6 @@ ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags
 // Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
 std::vector<pid_t> processes_on_domain(int domain);
 
-// Fast DDS shared-memory port files of `domain` in /dev/shm (ports 7400 + 250 d ... + 249).
-std::vector<std::string> shm_files_of_domain(int domain);
 // After a process was killed: clears zombie segments (`fastdds shm clean`) and the domain's ports.
 void clean_shm_of_domain(int domain);
 
