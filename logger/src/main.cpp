@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1024L, 1L << 30));
   bool best_effort = false;
   app.add_flag("--best-effort", best_effort,
-               "read the stream topics best-effort: never slows a writer, may miss samples (counted; overrides the config)");
+               "read the stream topics best-effort: a stalled logger does not hold the writers, but may miss samples (counted; overrides the config)");
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_logger", common, [&] {
     trep::logger::RecorderOptions options;
