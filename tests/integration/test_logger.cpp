@@ -193,19 +193,17 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
 
 TEST(Logger, SurvivesSigkillUpToTheLastChunkAndRecovers) {
   const DomainShmGuard shm_guard{kDomainKill};
-  TempDir out;
-  trep::ChildProcess launcher("trep_launch",
-                              launcher_argv(out.path(), kDomainKill, {"--law", "pivs", "--clock", "realtime", "--no-plots"}),
-                              {}, out.file("out"), out.file("err"));
+  BackgroundLaunch run(kDomainKill, {"--law", "pivs", "--clock", "realtime", "--no-plots"});
+  const TempDir& out = run.out;
   const pid_t logger = wait_for_process(kDomainKill, "trep_logger");
-  ASSERT_NE(logger, 0) << read_file(out.file("err"));
+  ASSERT_NE(logger, 0) << run.err();
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // mid-run in real time
   const auto killed_at = std::chrono::system_clock::now();
   kill(logger, SIGKILL);
-  const auto status = launcher.wait_for(std::chrono::seconds(30));
+  const auto status = run.launcher.wait_for(std::chrono::seconds(30));
   ASSERT_TRUE(status.has_value());
   EXPECT_NE(*status, 0) << "the launcher reports the dead logger";
-  EXPECT_NE(read_file(out.file("err")).find("process 'logger' ended unexpectedly"), std::string::npos);
+  EXPECT_NE(run.err().find("process 'logger' ended unexpectedly"), std::string::npos);
 
   const std::string active = out.file("pivs.mcap.active");
   ASSERT_TRUE(std::filesystem::exists(active));

@@ -76,19 +76,16 @@ constexpr int kDomainSupervision = 72;
 TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
   // The killed process cannot release its shared-memory segments: the test does.
   const DomainShmGuard shm_guard{kDomainSupervision};
-  TempDir out;
-  trep::ChildProcess launcher("trep_launch",
-                              launcher_argv(out.path(), kDomainSupervision, {"--clock", "realtime", "--law", "pivs"}),
-                              {}, out.file("out"), out.file("err"));
+  BackgroundLaunch run(kDomainSupervision, {"--clock", "realtime", "--law", "pivs"});
   // Wait for the controller to be up, then kill it as a crash would.
   const pid_t controller = wait_for_process(kDomainSupervision, "trep_controller");
-  ASSERT_NE(controller, 0) << read_file(out.file("err"));
+  ASSERT_NE(controller, 0) << run.err();
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   kill(controller, SIGKILL);
-  const auto status = launcher.wait_for(std::chrono::seconds(30));
+  const auto status = run.launcher.wait_for(std::chrono::seconds(30));
   ASSERT_TRUE(status.has_value());
   EXPECT_NE(*status, 0);
-  const std::string err = read_file(out.file("err"));
+  const std::string err = run.err();
   EXPECT_NE(err.find("process 'controller' ended unexpectedly (killed by signal 9"), std::string::npos) << err;
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_TRUE(processes_on_domain(kDomainSupervision).empty()) << "processes left running";
@@ -101,16 +98,13 @@ constexpr int kDomainInterrupt = 74;
 
 TEST(ScenarioGraph, CtrlCStopsEverythingCleanly) {
   const DomainShmGuard shm_guard{kDomainInterrupt};
-  TempDir out;
-  trep::ChildProcess launcher("trep_launch",
-                              launcher_argv(out.path(), kDomainInterrupt, {"--clock", "realtime", "--law", "pivs"}),
-                              {}, out.file("out"), out.file("err"));
-  ASSERT_NE(wait_for_process(kDomainInterrupt, "trep_plant_sim"), 0) << read_file(out.file("err"));
+  BackgroundLaunch run(kDomainInterrupt, {"--clock", "realtime", "--law", "pivs"});
+  ASSERT_NE(wait_for_process(kDomainInterrupt, "trep_plant_sim"), 0) << run.err();
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  launcher.send_signal(SIGINT);
-  const auto status = launcher.wait_for(std::chrono::seconds(20));
+  run.launcher.send_signal(SIGINT);
+  const auto status = run.launcher.wait_for(std::chrono::seconds(20));
   ASSERT_TRUE(status.has_value());
-  EXPECT_EQ(*status, 130) << read_file(out.file("err"));
+  EXPECT_EQ(*status, 130) << run.err();
   EXPECT_TRUE(processes_on_domain(kDomainInterrupt).empty()) << "processes left running";
   EXPECT_TRUE(trep::shm_port_files(kDomainInterrupt).empty()) << "a clean stop releases its shared memory";
 }

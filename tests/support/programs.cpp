@@ -68,6 +68,9 @@ ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags
   return run;
 }
 
+BackgroundLaunch::BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags)
+    : launcher("trep_launch", launcher_argv(out.path(), domain, extra_flags), {}, out.file("out"), out.file("err")) {}
+
 std::vector<pid_t> processes_on_domain(int domain) {
   const std::string needle = "TREP_DOMAIN=" + std::to_string(domain);
   std::vector<pid_t> found;

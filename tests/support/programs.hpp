@@ -43,6 +43,15 @@ struct ScenarioRun {
 };
 ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags = {});
 
+// A launcher with the repo's scenario config running in the background, for tests that stop or
+// kill something mid-run; its stdout and stderr go to files in `out`.
+struct BackgroundLaunch {
+  BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags);
+  std::string err() const { return read_file(out.file("err")); }
+  TempDir out;
+  ChildProcess launcher;
+};
+
 // Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
 std::vector<pid_t> processes_on_domain(int domain);
 
