@@ -127,6 +127,19 @@ bool Node::as_bool() const {
 
 std::string Node::as_string() const { return scalar_text(); }
 
+std::string Node::as_choice(std::initializer_list<const char*> choices) const {
+  const std::string value = as_string();
+  if (std::any_of(choices.begin(), choices.end(), [&](const char* c) { return value == c; })) return value;
+  std::string list;
+  std::size_t i = 0;
+  for (const char* c : choices) {
+    if (i > 0) list += i + 1 == choices.size() ? " or " : ", ";
+    list += c;
+    ++i;
+  }
+  fail(fmt::format("expected {}, got '{}'", list, value));
+}
+
 std::vector<double> Node::as_doubles(std::size_t expected_size) const {
   if (!node_.IsSequence()) fail(fmt::format("expected a list of {} numbers", expected_size));
   if (node_.size() != expected_size)

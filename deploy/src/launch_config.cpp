@@ -23,8 +23,7 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
   c.domain_id = static_cast<int>(doc.get_int("domain_id", 0));
   if (c.domain_id < 0 || c.domain_id > 232) doc["domain_id"].fail("expected a domain id in 0..232");
-  c.clock = doc.get_string("clock", "lockstep");
-  if (c.clock != "lockstep" && c.clock != "realtime") doc["clock"].fail("expected lockstep or realtime, got '" + c.clock + "'");
+  c.clock = doc.has("clock") ? doc["clock"].as_choice({"lockstep", "realtime"}) : "lockstep";
   c.plant = doc.get_string("plant", "sim");
   if (c.plant != "sim") doc["plant"].fail("expected sim (the hardware bridge is not available yet), got '" + c.plant + "'");
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);

@@ -124,12 +124,7 @@ void validate_topics(const std::vector<TopicSpec>& topics) {
 void load_recorder_config(const std::string& path, RecorderOptions& options) {
   const config::Node root = config::Node::load_file(path);
   root.expect_only({"compression", "chunk_size_bytes", "chunk_duration_ms", "reliability", "topics"});
-  if (root.has("reliability")) {
-    const std::string reliability = root["reliability"].as_string();
-    if (reliability != "reliable" && reliability != "best_effort")
-      root["reliability"].fail("must be reliable or best_effort, not '" + reliability + "'");
-    options.best_effort = reliability == "best_effort";
-  }
+  if (root.has("reliability")) options.best_effort = root["reliability"].as_choice({"reliable", "best_effort"}) == "best_effort";
   if (root.has("compression")) {
     try {
       options.writer.compression = mcap::parse_compression(root["compression"].as_string());

@@ -49,3 +49,11 @@ TEST(Config, ValuesParse) {
 TEST(Config, InvalidYamlNamesTheLine) {
   EXPECT_NE(error_of([] { Node::from_string("a: [1, 2\nb: 3", "bad.yaml"); }).find("bad.yaml: line"), std::string::npos);
 }
+
+TEST(Config, ChoiceNamesTheAllowedValues) {
+  const Node root = Node::from_string("law: pivs\nclock: sometimes", "t.yaml");
+  EXPECT_EQ(root["law"].as_choice({"pinv", "pivs"}), "pivs");
+  EXPECT_EQ(error_of([&] { root["clock"].as_choice({"lockstep", "realtime"}); }),
+            "t.yaml: clock: expected lockstep or realtime, got 'sometimes'");
+  EXPECT_EQ(error_of([&] { root["clock"].as_choice({"a", "b", "c"}); }), "t.yaml: clock: expected a, b or c, got 'sometimes'");
+}

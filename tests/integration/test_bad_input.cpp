@@ -84,7 +84,7 @@ TEST(BadInput, DeployConfigErrors) {
                         "runs: missing key");
   write_file(dir.file("clock.yaml"), "clock: sometimes\nruns: [{law: pivs}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("clock.yaml")}),
-                        "clock: expected lockstep or realtime");
+                        "clock: expected lockstep or realtime, got 'sometimes'");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--no-logger"}),
                         "run 'pivs_sr' uses the friction identified from a log");
   write_file(dir.file("identified.yaml"), "runs: [{law: pivs_sr, friction: identified}]\n");
@@ -92,7 +92,7 @@ TEST(BadInput, DeployConfigErrors) {
                         "runs[0].friction: 'identified' needs friction_identification.from_run");
   write_file(dir.file("logger.yaml"), "reliability: sometimes\n");
   expect_one_line_error(run_program({binary("logger/trep_logger"), "--config", dir.file("logger.yaml")}),
-                        "reliability: must be reliable or best_effort");
+                        "reliability: expected reliable or best_effort, got 'sometimes'");
   write_file(dir.file("timeout.yaml"), "start_timeout_s: -1\nruns: [{law: pivs}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("timeout.yaml")}),
                         "start_timeout_s: must be > 0");

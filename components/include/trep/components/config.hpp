@@ -39,6 +39,8 @@ class Node {
   long as_int() const;
   bool as_bool() const;
   std::string as_string() const;
+  // One of `choices`; otherwise "expected a, b or c, got 'x'".
+  std::string as_choice(std::initializer_list<const char*> choices) const;
   std::vector<double> as_doubles(std::size_t expected_size) const;  // each finite
   template <std::size_t N>
   std::array<double, N> as_array() const {
