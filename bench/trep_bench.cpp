@@ -214,10 +214,6 @@ struct ClosedLoop {
   double max_abs_base_x_m = 0;
 };
 
-trep::controller::PivsGains pivs_gains(const trep::model::TrepModel& model) {
-  return {model.gains.K_v, model.gains.K_p, trep::controller::law_b_b(trep::controller::Law::Pivs, model.gains)};
-}
-
 // The graph's loop without DDS: the controller's reference at plant time, the plant's state.
 ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
   const trep::plant_sim::PlantOptions plant_options;
@@ -226,7 +222,7 @@ ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
   const trep::trajectory::Plan plan = trep::trajectory::circle_scenario(
       trep::model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q), model.circle,
       model.circle.radius_m);
-  const trep::controller::PivsGains gains = pivs_gains(model);
+  const trep::controller::PivsGains& gains = model.gains;
   const auto steps =
       static_cast<std::size_t>(std::llround((model.circle.duration_s + model.circle.hold_s) / model.control_period_s));
 
@@ -296,7 +292,7 @@ LawResult time_law(const std::vector<LawInput>& inputs, long calls, Call call) {
 }
 
 LawResult run_law(const trep::model::TrepModel& model, const std::vector<LawInput>& inputs, long calls) {
-  const trep::controller::PivsGains gains = pivs_gains(model);
+  const trep::controller::PivsGains& gains = model.gains;
   TorqueCommand command;
   LawDiagnostics diag;
   return time_law(inputs, calls, [&](const LawInput& in) {

@@ -45,7 +45,7 @@ Vec3 inverse_dynamics(const model::Dynamics& dyn, const Vec3& qdd, double base_d
 
 LawParams law_params(const model::TrepModel& model) {
   LawParams p;
-  p.pivs = {model.gains.K_v, model.gains.K_p, model.gains.b_b};
+  p.pivs = model.gains;
   p.velocity = model.velocity_gains;
   p.scvs = model.scvs;
   p.pivs_sr.gains = model.pivs_sr;

@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <atomic>
+#include <map>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>

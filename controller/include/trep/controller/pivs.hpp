@@ -33,11 +33,8 @@ struct TaskReference {
   Vec2 a_d = Vec2::Zero();
 };
 
-struct PivsGains {
-  double K_v = 0;
-  double K_p = 0;
-  double b_b = 0;
-};
+// K_v, K_p, b_b of (21)-(24): the model file's `controller` section as it is.
+using PivsGains = model::TaskGains;
 
 struct TorqueCommand {
   Vec3 tau = Vec3::Zero();        // after saturation
