@@ -238,8 +238,7 @@ ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
     LawInput in;
     in.state = plant.state();
     in.base_ddx_m_s2 = plant.base_acceleration_m_s2();
-    const trep::trajectory::Reference r = trep::trajectory::evaluate(plan, plant.time_s());
-    in.ref = TaskReference{r.x_d, r.v_d, r.a_d};
+    in.ref = trep::trajectory::evaluate(plan, plant.time_s());
     trep::controller::pivs_torque(model.params, gains, in.state, in.base_ddx_m_s2, in.ref, command, diag);
     loop.inputs.push_back(in);
     loop.max_abs_base_x_m = std::max(loop.max_abs_base_x_m, std::abs(in.state.base_x_m));

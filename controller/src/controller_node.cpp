@@ -62,8 +62,7 @@ struct ControllerNode::Impl {
 
   void answer(const PlantState& msg) {
     const model::RobotState state = convert::to_robot_state(msg);
-    const trajectory::Reference r = trajectory::evaluate(*plan, msg.stamp_s());
-    TaskReference ref{r.x_d, r.v_d, r.a_d};
+    const TaskReference ref = trajectory::evaluate(*plan, msg.stamp_s());
     compute_command(options.law, params, options.params, state, msg.base_ddx_m_s2(), ref, out);
     const LawDiagnostics& d = out.diag;
     if (d.nonfinite_guard) ++guard_count;

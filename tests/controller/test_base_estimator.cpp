@@ -27,7 +27,7 @@ controller::BaseEstimate run_circle(controller::BaseEstimator& estimator) {
     const trajectory::Reference r = trajectory::evaluate(plan, k * m.control_period_s);
     const model::Vec4 ddz = plant.acceleration(plant.state);
     estimator.update(m.params, plant.state, ddz.tail<3>(), ddz[0]);
-    controller::pivs_torque(m.params, m.gains, plant.state, ddz[0], {r.x_d, r.v_d, r.a_d}, cmd, diag);
+    controller::pivs_torque(m.params, m.gains, plant.state, ddz[0], r, cmd, diag);
     plant.step(cmd.tau, m.control_period_s);
   }
   return estimator.estimate(m.params);

@@ -87,8 +87,7 @@ ClosedLoopResult run_closed_loop(Law law, const LawParams& gains, test_support::
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
     const trajectory::Reference ref = trajectory::evaluate(plan, t);
-    controller::compute_command(law, params(), gains, plant.state, plant.base_acceleration(),
-                                {ref.x_d, ref.v_d, ref.a_d}, out);
+    controller::compute_command(law, params(), gains, plant.state, plant.base_acceleration(), ref, out);
     r.any_guard = r.any_guard || out.diag.nonfinite_guard;
     r.any_saturation = r.any_saturation || out.diag.torque_saturated || out.diag.rate_saturated;
     r.all_finite_and_limited = r.all_finite_and_limited && within_limits(out);

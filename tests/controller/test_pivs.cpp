@@ -36,8 +36,7 @@ ClosedLoopResult run_closed_loop(test_support::AnalyticPlant plant, const PivsGa
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
     const trajectory::Reference ref = trajectory::evaluate(plan, t);
-    controller::pivs_torque(m.params, gains, plant.state, plant.base_acceleration(), {ref.x_d, ref.v_d, ref.a_d}, cmd,
-                            diag);
+    controller::pivs_torque(m.params, gains, plant.state, plant.base_acceleration(), ref, cmd, diag);
     r.any_guard = r.any_guard || diag.nonfinite_guard;
     if (t > duration_s - 0.5) r.max_late_tip_error_m = std::max(r.max_late_tip_error_m, diag.tip_error.norm());
     r.final_tip_error_m = diag.tip_error.norm();

@@ -27,11 +27,7 @@ const char* law_name(Law law);
 // (pivs_velocity's own b_b is model::VelocityLawGains::b_b).
 double law_b_b(Law law, const model::TaskGains& gains);
 
-struct TaskReference {
-  Vec2 x_d = Vec2::Zero();
-  Vec2 v_d = Vec2::Zero();
-  Vec2 a_d = Vec2::Zero();
-};
+using model::TaskReference;
 
 // K_v, K_p, b_b of (21)-(24): the model file's `controller` section as it is.
 using PivsGains = model::TaskGains;

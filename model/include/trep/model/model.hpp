@@ -47,6 +47,14 @@ struct ModelParams {
   double reach_m() const { return links[0].length_m + links[1].length_m + links[2].length_m; }
 };
 
+// The tip's desired position, velocity and acceleration in the inertial frame: what the
+// trajectory evaluates and the control laws track.
+struct TaskReference {
+  Vec2 x_d = Vec2::Zero();
+  Vec2 v_d = Vec2::Zero();
+  Vec2 a_d = Vec2::Zero();
+};
+
 // Robot state in generalized coordinates.
 struct RobotState {
   double base_x_m = 0;

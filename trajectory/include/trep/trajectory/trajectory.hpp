@@ -33,11 +33,7 @@ struct Plan {
   double end_time_s() const;
 };
 
-struct Reference {
-  Vec2 x_d = Vec2::Zero();
-  Vec2 v_d = Vec2::Zero();
-  Vec2 a_d = Vec2::Zero();
-};
+using Reference = model::TaskReference;
 
 // Quintic time law s(tau), tau in [0,1]: zero rate and acceleration at both ends.
 struct QuinticLaw {
