@@ -223,8 +223,7 @@ ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
       trep::model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q), model.circle,
       model.circle.radius_m);
   const trep::controller::PivsGains& gains = model.gains;
-  const auto steps =
-      static_cast<std::size_t>(std::llround((model.circle.duration_s + model.circle.hold_s) / model.control_period_s));
+  const std::size_t steps = model.scenario_periods();
 
   ClosedLoop loop;
   loop.accuracy = plant_options.integrator_accuracy;

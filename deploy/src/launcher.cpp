@@ -182,8 +182,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check("plant_sim"); });
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
-  const auto steps =
-      static_cast<std::uint64_t>(std::llround((model.circle.duration_s + model.circle.hold_s) / model.control_period_s));
+  const std::uint64_t steps = model.scenario_periods();
   supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(steps); });
   const std::vector<std::string> unclean = graph.stop_all();
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));

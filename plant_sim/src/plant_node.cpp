@@ -184,8 +184,8 @@ ClockMode parse_clock_mode(const std::string& name) {
 
 int run_plant_node(const model::TrepModel& model, const PlantNodeOptions& options, const dds::DdsOptions& dds_options) {
   const double period_s = model.control_period_s;
-  const double duration_s = options.duration_s > 0 ? options.duration_s : model.circle.duration_s + model.circle.hold_s;
-  const auto steps = static_cast<std::uint64_t>(std::llround(duration_s / period_s));
+  const std::uint64_t steps = options.duration_s > 0 ? static_cast<std::uint64_t>(std::llround(options.duration_s / period_s))
+                                                     : model.scenario_periods();
   const bool lockstep = options.clock == ClockMode::Lockstep;
 
   dds::Participant participant("trep_plant_sim", dds_options);

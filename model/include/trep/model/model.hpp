@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace trep::model {
@@ -122,6 +124,11 @@ struct TrepModel {
   ScvsGains scvs;
   PivsSrGains pivs_sr;
   double control_period_s = 0;
+
+  // Control periods in the scenario: the circle and its hold.
+  std::uint64_t scenario_periods() const {
+    return static_cast<std::uint64_t>(std::llround((circle.duration_s + circle.hold_s) / control_period_s));
+  }
 };
 
 // Folds a uniform bar plus a distal point mass into one rigid link (model.md formulas).
