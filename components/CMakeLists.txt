@@ -6,3 +6,4 @@ target_link_libraries(trep_config PUBLIC yaml-cpp fmt::fmt spdlog::spdlog Thread
 
 add_library(trep_dds STATIC src/dds.cpp src/convert.cpp src/app.cpp)
 target_link_libraries(trep_dds PUBLIC trep_config trep_model trep_idl fastrtps fastcdr CLI11::CLI11)
+add_subdirectory(plant)

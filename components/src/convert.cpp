@@ -1,5 +1,10 @@
 #include "trep/components/convert.hpp"
 
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
 namespace trep::convert {
 
 model::RobotState to_robot_state(const PlantState& msg) {
@@ -16,6 +21,19 @@ void fill_plant_state(const model::RobotState& state, PlantState& msg) {
   msg.base_dx_m_s(state.base_dx_m_s);
   msg.q(to_array(state.q));
   msg.dq(to_array(state.dq));
+}
+
+double plan_end_stamp_s(const TrajectoryPlan& plan) {
+  if (plan.segments().empty()) throw std::invalid_argument(fmt::format("trajectory plan '{}' has no segments", plan.name()));
+  const TrajectorySegment& last = plan.segments().back();
+  const double end = plan.t_origin_s() + last.t_start_s() + last.duration_s();
+  if (!std::isfinite(end)) throw std::invalid_argument(fmt::format("trajectory plan '{}' has no finite end", plan.name()));
+  return end;
+}
+
+std::uint64_t plan_periods(const TrajectoryPlan& plan, double period_s) {
+  const double length_s = plan_end_stamp_s(plan) - plan.t_origin_s();
+  return length_s > 0 ? static_cast<std::uint64_t>(std::llround(length_s / period_s)) : 0;
 }
 
 }  // namespace trep::convert

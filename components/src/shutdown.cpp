@@ -56,4 +56,14 @@ void Shutdown::wait() {
 
 int Shutdown::signal_number() { return g_signal.load(); }
 
+WaitOutcome wait_until(const std::function<bool()>& done, std::chrono::nanoseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (Shutdown::requested()) return WaitOutcome::Shutdown;
+    if (std::chrono::steady_clock::now() >= deadline) return WaitOutcome::TimedOut;
+    Shutdown::wait_for(std::chrono::milliseconds(5));
+  }
+  return WaitOutcome::Done;
+}
+
 }  // namespace trep

@@ -38,8 +38,8 @@ struct ControllerNode::Impl {
   void on_plan(const TrajectoryPlan& msg) {
     std::lock_guard<std::mutex> lock(mutex);
     plan = trajectory::from_message(msg);
-    spdlog::info("trajectory plan '{}' received: {} segments, ends at {:.3f} s", plan->name, plan->segments.size(),
-                 plan->end_time_s());
+    spdlog::info("trajectory plan '{}' received: {} segments from plant time {:.6f} s, {:.3f} s long", plan->name,
+                 plan->segments.size(), plan->t_origin_s, plan->end_time_s());
     answer_pending();
   }
 
@@ -62,7 +62,8 @@ struct ControllerNode::Impl {
 
   void answer(const PlantState& msg) {
     const model::RobotState state = convert::to_robot_state(msg);
-    const TaskReference ref = trajectory::evaluate(*plan, msg.stamp_s());
+    const double plan_time_s = msg.stamp_s() - plan->t_origin_s;
+    const TaskReference ref = trajectory::evaluate(*plan, plan_time_s);
     compute_command(options.law, params, options.params, state, msg.base_ddx_m_s2(), ref, out);
     const LawDiagnostics& d = out.diag;
     if (d.nonfinite_guard) ++guard_count;
@@ -76,6 +77,7 @@ struct ControllerNode::Impl {
 
     diagnostics.seq(msg.seq());
     diagnostics.stamp_s(msg.stamp_s());
+    diagnostics.plan_time_s(plan_time_s);
     diagnostics.x_d(convert::to_array(ref.x_d));
     diagnostics.v_d(convert::to_array(ref.v_d));
     diagnostics.a_d(convert::to_array(ref.a_d));

@@ -30,7 +30,7 @@ model::Mat32 damped_pinv(const model::Mat23& J, const Eigen::Matrix2d& JJt, doub
 // Nakamura-Hanafusa schedule: lambda^2 = lambda_max^2 (1 - (sigma / threshold)^2) below threshold, else 0.
 double scheduled_damping2(double sigma, double threshold, double lambda_max);
 
-// Non-finite tau: safe_torque and nonfinite_guard; else clip at the limits (torque_saturated).
+// Non-finite tau: model::safe_stop_torque and nonfinite_guard; else clip at the limits (torque_saturated).
 void limit_torque(const model::ModelParams& params, const model::RobotState& state, const Vec3& tau, const Vec3& qdd,
                   TorqueCommand& command, LawDiagnostics& diag);
 

@@ -31,7 +31,7 @@ void torque_guard(const model::ModelParams& params, const model::RobotState& sta
                   LawDiagnostics& diag) {
   diag.nonfinite_guard = true;
   command.qdd_ref.setZero();
-  command.tau = safe_torque(params, state.dq);
+  command.tau = model::safe_stop_torque(params, state.dq);
 }
 
 // tau = H_m q'' + c_m + H_bm^T x_b'' (paper (23), the arm rows of (1)).

@@ -11,9 +11,6 @@
 namespace trep::controller {
 namespace {
 
-// Damping gain of the guard's safe torque [N m s/rad].
-constexpr double kSafeDamping = 0.5;
-
 struct LawEntry {
   Law law;
   const char* name;
@@ -42,11 +39,6 @@ const char* law_name(Law law) {
 }
 
 double law_b_b(Law law, const model::TaskGains& gains) { return law == Law::Pinv ? 0.0 : gains.b_b; }
-
-Vec3 safe_torque(const model::ModelParams& params, const Vec3& dq) {
-  if (!dq.allFinite()) return Vec3::Zero();
-  return (-kSafeDamping * dq).cwiseMax(-params.limits.tau_nm).cwiseMin(params.limits.tau_nm);
-}
 
 void pivs_torque(const model::ModelParams& params, const PivsGains& gains, const model::RobotState& state,
                  double base_ddx_m_s2, const TaskReference& ref, TorqueCommand& command, LawDiagnostics& diag) {
@@ -107,7 +99,7 @@ void limit_torque(const model::ModelParams& params, const model::RobotState& sta
   if (!tau.allFinite() || !qdd.allFinite()) {
     diag.nonfinite_guard = true;
     command.qdd_ref.setZero();
-    command.tau = safe_torque(params, state.dq);
+    command.tau = model::safe_stop_torque(params, state.dq);
     return;
   }
   command.qdd_ref = qdd;

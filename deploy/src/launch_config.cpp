@@ -14,6 +14,23 @@ std::string resolve(const std::string& path, const std::string& root) {
 }
 }  // namespace
 
+namespace {
+// The hardware bridge joins this table when it lands.
+const PlantProcess kPlants[] = {{"sim", "plant_sim", "plant_sim/trep_plant_sim"}};
+}  // namespace
+
+const PlantProcess& plant_process(const std::string& key) {
+  for (const PlantProcess& p : kPlants)
+    if (key == p.key) return p;
+  throw std::invalid_argument("unknown plant '" + key + "' (known: " + plant_keys() + ")");
+}
+
+std::string plant_keys() {
+  std::string keys;
+  for (const PlantProcess& p : kPlants) keys += (keys.empty() ? "" : ", ") + std::string(p.key);
+  return keys;
+}
+
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
   doc.expect_only({"model", "qos", "domain_id", "clock", "plant", "output_dir", "start_timeout_s", "run_timeout_s",
@@ -25,7 +42,11 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
   if (c.domain_id < 0 || c.domain_id > 232) doc["domain_id"].fail("expected a domain id in 0..232");
   c.clock = doc.has("clock") ? doc["clock"].as_choice({"lockstep", "realtime"}) : "lockstep";
   c.plant = doc.get_string("plant", "sim");
-  if (c.plant != "sim") doc["plant"].fail("expected sim (the hardware bridge is not available yet), got '" + c.plant + "'");
+  try {
+    plant_process(c.plant);
+  } catch (const std::invalid_argument& e) {
+    doc["plant"].fail(e.what());
+  }
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);
   if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive();
   if (doc.has("run_timeout_s")) c.run_timeout_s = doc["run_timeout_s"].as_positive();

@@ -12,15 +12,18 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
+#include "trep/components/convert.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/friction_model.hpp"
 #include "trep/logger/log_tools.hpp"
 #include "trep/model/model.hpp"
+#include "trep/trajectory/plan_message.hpp"
 
 namespace trep::deploy {
 namespace {
@@ -34,51 +37,78 @@ class RunInterrupted : public std::runtime_error {
 };
 
 // The launcher's own view of the run. It reads only the diagnostics (they carry the state's base
-// deflection and the command's torque), so the graph pays one extra delivery per period, not three.
+// deflection and the command's torque), so the graph pays one extra delivery per period, not three,
+// and the plan, whose length is the run's (trep::convert::plan_periods, as the plant's).
 class Monitor {
  public:
-  explicit Monitor(const dds::DdsOptions& options)
-      : participant_("trep_launch_monitor", options),
+  Monitor(const dds::DdsOptions& options, double period_s)
+      : period_s_(period_s),
+        participant_("trep_launch_monitor", options),
         diagnostics_(participant_, dds::kDiagnosticsTopic, dds::kStreamReaderProfile,
                      [this](const ControllerDiagnostics& m, const auto&) { store(m); }),
         plans_(participant_, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
-               [](const TrajectoryPlan&, const auto&) {}) {}
+               [this](const TrajectoryPlan& p, const auto&) { store(p); }) {}
 
   bool graph_matched() const { return diagnostics_.matched() >= 1 && plans_.matched() >= 1; }
 
-  bool complete(std::uint64_t steps) const {
+  // Every period of the plan has its diagnostics.
+  bool complete() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return by_seq_.size() >= steps;
+    return plan_ && in_plan_ >= periods_;
   }
 
-  std::vector<RunSample> samples(std::uint64_t steps) const {
+  // The samples of the plan's periods (plan time >= 0), in seq order.
+  std::vector<RunSample> samples() const {
     std::lock_guard<std::mutex> lock(mutex_);
     if (duplicates_ > 0) throw std::runtime_error(fmt::format("{} diagnostics arrived more than once", duplicates_));
+    if (!plan_) throw std::runtime_error("no trajectory plan was received");
     std::vector<RunSample> out;
-    out.reserve(steps);
-    for (std::uint64_t k = 0; k < steps; ++k) {
-      const auto d = by_seq_.find(k);
-      if (d == by_seq_.end()) throw std::runtime_error(fmt::format("the diagnostics of period {} are missing", k));
-      RunSample r = logger::run_sample(d->second);
-      out.push_back(r);
+    out.reserve(periods_);
+    std::optional<std::uint64_t> previous;
+    for (const auto& [seq, d] : by_seq_) {
+      if (d.plan_time_s() < 0) continue;
+      if (previous && seq != *previous + 1)
+        throw std::runtime_error(fmt::format("the diagnostics of periods {}..{} are missing", *previous + 1, seq - 1));
+      previous = seq;
+      out.push_back(logger::run_sample(d));
     }
+    if (out.size() != periods_)
+      throw std::runtime_error(fmt::format("{} diagnostics in the plan's {} periods", out.size(), periods_));
     return out;
+  }
+
+  double motion_end_s() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return plan_ ? plan_->motion_end_s() : 0.0;
   }
 
   std::string progress() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return fmt::format("{} diagnostics", by_seq_.size());
+    return plan_ ? fmt::format("{} of {} diagnostics", in_plan_, periods_) : std::string("the trajectory plan");
   }
 
  private:
   void store(const ControllerDiagnostics& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!by_seq_.emplace(m.seq(), m).second) ++duplicates_;
+    if (!by_seq_.emplace(m.seq(), m).second) {
+      ++duplicates_;
+    } else if (m.plan_time_s() >= 0) {
+      ++in_plan_;
+    }
+  }
+  void store(const TrajectoryPlan& p) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (plan_) return;  // the first plan is the run's
+    plan_ = trajectory::from_message(p);
+    periods_ = convert::plan_periods(p, period_s_);
   }
 
+  const double period_s_;
   mutable std::mutex mutex_;
   std::map<std::uint64_t, ControllerDiagnostics> by_seq_;
-  std::size_t duplicates_ = 0;
+  std::size_t duplicates_ = 0, in_plan_ = 0;
+  std::optional<trajectory::Plan> plan_;
+  std::uint64_t periods_ = 0;
   dds::Participant participant_;
   dds::Reader<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_;
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plans_;
@@ -135,7 +165,7 @@ struct RunResult {
 RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
                    const std::string& friction_file) {
   dds::DdsOptions dds_options{config.domain_id, config.qos_file};
-  Monitor monitor(dds_options);
+  Monitor monitor(dds_options, model.control_period_s);
   const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}};
   const std::vector<std::string> common = {"--model", config.model_file, "--qos", config.qos_file,
                                            "--domain", std::to_string(config.domain_id)};
@@ -173,21 +203,21 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
 
   // The controller, the trajectory (its first sample) and the logger read the state.
   const int state_readers = 2 + logger_readers;
-  graph.start("plant_sim",
-              command("plant_sim/trep_plant_sim", {"--clock", config.clock, "--expect-readers",
-                                                   std::to_string(state_readers), "--start-timeout",
-                                                   fmt::format("{}", config.start_timeout_s)}),
+  const PlantProcess& plant = plant_process(config.plant);
+  graph.start(plant.name,
+              command(plant.executable, {"--clock", config.clock, "--expect-readers", std::to_string(state_readers),
+                                         "--start-timeout", fmt::format("{}", config.start_timeout_s)}),
               env);
   const auto t0 = Clock::now();
-  supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check("plant_sim"); });
+  supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check(plant.name); });
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
-  const std::uint64_t steps = model.scenario_periods();
-  supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(steps); });
+  supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(); });
   const std::vector<std::string> unclean = graph.stop_all();
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
-  spdlog::info("{}: {} periods in {:.2f} s wall", run.name, steps, wall_s);
-  result.live = compute_metrics(monitor.samples(steps), model.circle.duration_s);
+  const std::vector<RunSample> samples = monitor.samples();
+  spdlog::info("{}: {} periods in {:.2f} s wall", run.name, samples.size(), wall_s);
+  result.live = compute_metrics(samples, monitor.motion_end_s());
   return result;
 }
 

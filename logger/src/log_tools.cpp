@@ -44,7 +44,7 @@ void sort_by_seq(std::vector<Msg>& v) {
 
 deploy::RunSample run_sample(const ControllerDiagnostics& d) {
   deploy::RunSample r;
-  r.t_s = d.stamp_s();
+  r.t_s = d.plan_time_s();  // the metrics' windows are on the plan, wherever the plant's clock started
   r.base_x_m = d.base_x_m();
   r.tip_error_m = std::hypot(d.tip_error()[0], d.tip_error()[1]);
   r.det_jjt = d.det_jjt();
@@ -82,8 +82,7 @@ RunLog load_run(const std::string& path) {
   sort_by_seq(run.diagnostics);
   run.law = run.diagnostics.front().law();
   if (run.plan && !run.plan->segments.empty()) {
-    const trajectory::Segment& last = run.plan->segments.back();
-    run.motion_end_s = last.kind == trajectory::SegmentKind::Hold ? last.t_start_s : run.plan->end_time_s();
+    run.motion_end_s = run.plan->motion_end_s();
   } else {
     throw std::runtime_error(fmt::format("{}: no trajectory plan recorded (needed for the hold window)", path));
   }
@@ -93,7 +92,9 @@ RunLog load_run(const std::string& path) {
 deploy::RunMetrics metrics_of(const RunLog& run) {
   std::vector<deploy::RunSample> samples;
   samples.reserve(run.diagnostics.size());
-  for (const ControllerDiagnostics& d : run.diagnostics) samples.push_back(run_sample(d));
+  // The plan's time span only: a real-time plant may have published states before the plan's origin.
+  for (const ControllerDiagnostics& d : run.diagnostics)
+    if (d.plan_time_s() >= 0) samples.push_back(run_sample(d));
   return deploy::compute_metrics(samples, run.motion_end_s);
 }
 
@@ -231,7 +232,7 @@ std::string write_series(const RunLog& run, const model::ModelParams& params, co
     const model::Vec3 q(s.q()[0], s.q()[1], s.q()[2]);
     const model::Vec2 com = model::com_position(params, s.base_x_m(), q);
     out << fmt::format("{:.6f}\t{:.6f}\t{:.6f}\t{:.6f}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.8f}\t{:.8f}\t{:.8f}\t{:.8f}\n",
-                       s.stamp_s(), q[0] * kRadToDeg, q[1] * kRadToDeg, q[2] * kRadToDeg, qdd[0], qdd[1], qdd[2],
+                       d.plan_time_s(), q[0] * kRadToDeg, q[1] * kRadToDeg, q[2] * kRadToDeg, qdd[0], qdd[1], qdd[2],
                        s.base_x_m() * 1e3, d.det_jjt(), d.tip_error()[0] * 1e3, d.tip_error()[1] * 1e3, d.x()[0],
                        d.x()[1], com.x(), com.y());
   }

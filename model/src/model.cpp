@@ -138,4 +138,9 @@ double det_jvs(const Mat23& J, const RowVec3& H_bm) {
   return J_vs.determinant();
 }
 
+Vec3 safe_stop_torque(const ModelParams& p, const Vec3& dq) {
+  if (!dq.allFinite()) return Vec3::Zero();
+  return (-kSafeStopDamping_n_m_s_rad * dq).cwiseMax(-p.limits.tau_nm).cwiseMin(p.limits.tau_nm);
+}
+
 }  // namespace trep::model

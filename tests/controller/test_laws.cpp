@@ -478,7 +478,7 @@ TEST(Guards, NonFiniteInputsGiveTheSafeCommandAndAFlag) {
         if (out.mode == CommandMode::Velocity)
           EXPECT_EQ(out.dq_ref, Vec3::Zero()) << what;
         else
-          EXPECT_EQ(out.tau, controller::safe_torque(params(), s.dq)) << what;
+          EXPECT_EQ(out.tau, model::safe_stop_torque(params(), s.dq)) << what;
       }
     }
   }

@@ -175,7 +175,7 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   ASSERT_EQ(csv.status, 0) << csv.err;
   EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
             "log_time_ns,seq,stamp_s,q[0],q[1],q[2],dq[0],dq[1],dq[2],base_x_m,base_dx_m_s,base_ddx_m_s2,ddq[0],ddq[1],ddq[2],"
-            "tau_applied[0],tau_applied[1],tau_applied[2],torque_limited,late_commands");
+            "tau_applied[0],tau_applied[1],tau_applied[2],torque_limited,late_commands,source,safe_stop");
   EXPECT_EQ(std::count(csv.out.begin(), csv.out.end(), '\n'), static_cast<long>(kSteps + 1));
 
   // What Foxglove does: the reference MCAP library reads the index and decodes every message.

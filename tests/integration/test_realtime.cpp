@@ -2,13 +2,18 @@
 // previous one held. Runs alone (RUN_SERIAL) so that other tests' load does not make it late.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <thread>
 
 #include "../support/programs.hpp"
+#include "trep/model/model.hpp"
 
 using namespace trep::test_support;
 using nlohmann::json;
+using trep::ChildProcess;
 
 namespace {
 constexpr int kDomainRealtime = 73;
@@ -25,7 +30,94 @@ TEST(ScenarioGraph, RealtimeClockRunsOnTheWallClock) {
   ASSERT_TRUE(std::regex_search(run.result.err, late, late_re)) << run.result.err;
   // Late commands are held, not fatal; on a loaded 2-core machine a few may happen.
   EXPECT_LT(std::stoi(late[1]), 400) << "more than 10 % of the periods missed their deadline";
+  // A normal run never trips the watchdog (the launcher would fail on the plant's exit 3), and its
+  // longest run of late periods stays below the default watchdog's 10.
+  EXPECT_EQ(run.result.err.find("safe stop"), std::string::npos) << run.result.err;
+  std::smatch burst;
+  ASSERT_TRUE(std::regex_search(run.result.err, burst, std::regex("longest burst (\\d+)"))) << run.result.err;
+  EXPECT_LT(std::stoi(burst[1]), 10);
   const json pivs = json::parse(run.metrics_text).at("pivs");
   EXPECT_LT(pivs.at("hold_rms_base_x_m").get<double>(), 2e-4);
   EXPECT_TRUE(processes_on_domain(kDomainRealtime).empty());
+}
+
+namespace {
+constexpr int kDomainWatchdog = 74;
+constexpr int kWatchdogPeriods = 10;
+}  // namespace
+
+// Kill -9 the controller mid-run: the sim plant holds the last torque for at most the watchdog's
+// periods, then applies the safe stop (zero torque plus joint damping) to the end, latched, and says so.
+TEST(ScenarioGraph, RealtimeWatchdogStopsTheArmWhenTheControllerDies) {
+  DomainShmGuard shm{kDomainWatchdog};
+  TempDir dir;
+  const std::string log_file = dir.file("run.mcap");
+  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(kDomainWatchdog)}};
+  auto program = [&](const std::string& exe, std::vector<std::string> args) {
+    std::vector<std::string> argv = {binary(exe), "--domain", std::to_string(kDomainWatchdog)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return argv;
+  };
+  ChildProcess logger("logger", program("logger/trep_logger", {"--out", log_file}), env, dir.file("logger.out"),
+                      dir.file("logger.err"));
+  ChildProcess trajectory("trajectory", program("trajectory/trep_trajectory", {}), env, "", dir.file("trajectory.err"));
+  ChildProcess controller("controller",
+                          program("controller/trep_controller", {"--law", "pivs", "--command-readers", "2",
+                                                                 "--diagnostics-readers", "1", "--estimate-readers", "1"}),
+                          env, "", dir.file("controller.err"));
+  ChildProcess plant("plant", program("plant_sim/trep_plant_sim",
+                                      {"--clock", "realtime", "--expect-readers", "3", "--watchdog-periods",
+                                       std::to_string(kWatchdogPeriods)}),
+                     env, "", dir.file("plant.err"));
+  // About 1 s into the motion, the controller crashes.
+  for (int i = 0; i < 400 && read_file(dir.file("plant.err")).find("graph matched") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  ASSERT_NE(read_file(dir.file("plant.err")).find("graph matched"), std::string::npos) << read_file(dir.file("plant.err"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  controller.send_signal(SIGKILL);
+  ASSERT_TRUE(controller.wait_for(std::chrono::seconds(5)));
+
+  const auto plant_status = plant.wait_for(std::chrono::seconds(20));
+  ASSERT_TRUE(plant_status) << "the plant must finish its run on its own";
+  const std::string plant_err = read_file(dir.file("plant.err"));
+  EXPECT_EQ(*plant_status, 3) << "a run that ended in a safe stop exits 3\n" << plant_err;
+  EXPECT_NE(plant_err.find("safe stop (watchdog)"), std::string::npos) << plant_err;
+  trajectory.stop();
+  EXPECT_EQ(logger.stop(), 0) << read_file(dir.file("logger.err"));
+
+  const ProgramResult commands = run_program({binary("logger/trep-log"), "export", log_file, "--topic",
+                                              "trep/controller/command"});
+  ASSERT_EQ(commands.status, 0) << commands.err;
+  const Csv command_csv = parse_csv(commands.out);
+  ASSERT_GT(command_csv.rows.size(), 500u) << "the controller ran for about a second";
+  const auto last_answered = static_cast<std::uint64_t>(command_csv.number(command_csv.rows.size() - 1, "seq"));
+
+  const ProgramResult states = run_program({binary("logger/trep-log"), "export", log_file, "--topic", "trep/plant/state"});
+  ASSERT_EQ(states.status, 0) << states.err;
+  const Csv state_csv = parse_csv(states.out);
+  ASSERT_EQ(state_csv.rows.size(), 4000u) << "the plant keeps stepping (and publishing) to the plan's end";
+  std::size_t first_safe = 0;
+  while (first_safe < state_csv.rows.size() && state_csv.number(first_safe, "safe_stop") == 0) ++first_safe;
+  ASSERT_LT(first_safe, state_csv.rows.size()) << "no state reports the safe stop";
+  // State s reports the command held over period s - 1.
+  const std::uint64_t first_safe_period = static_cast<std::uint64_t>(state_csv.number(first_safe, "seq")) - 1;
+  EXPECT_GT(first_safe_period, last_answered) << "no safe stop while the controller answered";
+  EXPECT_LE(first_safe_period, last_answered + kWatchdogPeriods + 1) << "the safe stop came too late";
+
+  const trep::model::TrepModel model = trep::model::load_model(source("model/trep_r.yaml"));
+  double dq_at_stop = 0, dq_at_end = 0;
+  for (std::size_t row = first_safe; row < state_csv.rows.size(); ++row) {
+    ASSERT_EQ(state_csv.number(row, "safe_stop"), 1) << "the safe stop latches, row " << row;
+    trep::model::Vec3 dq_before, tau;
+    for (int j = 0; j < 3; ++j) {
+      dq_before[j] = state_csv.number(row - 1, "dq[" + std::to_string(j) + "]");
+      tau[j] = state_csv.number(row, "tau_applied[" + std::to_string(j) + "]");
+    }
+    EXPECT_LT((tau - trep::model::safe_stop_torque(model.params, dq_before)).cwiseAbs().maxCoeff(), 1e-12)
+        << "zero torque plus joint damping, row " << row;
+    if (row == first_safe) dq_at_stop = dq_before.norm();
+    dq_at_end = dq_before.norm();
+  }
+  EXPECT_LT(dq_at_end, 0.5 * dq_at_stop) << "the damping slows the arm";
+  EXPECT_TRUE(processes_on_domain(kDomainWatchdog).empty());
 }

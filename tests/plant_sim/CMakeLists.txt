@@ -1,1 +1,2 @@
 trep_add_test(test_simbody_plant SOURCES test_simbody_plant.cpp LIBS trep_plant_sim_lib trep_model)
+trep_add_test(test_sim_backend SOURCES test_sim_backend.cpp LIBS trep_plant_sim_lib)

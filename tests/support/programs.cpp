@@ -71,6 +71,37 @@ ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags
 BackgroundLaunch::BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags)
     : launcher("trep_launch", launcher_argv(out.path(), domain, extra_flags), {}, out.file("out"), out.file("err")) {}
 
+namespace {
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, sep)) out.push_back(cell);
+  return out;
+}
+}  // namespace
+
+Csv parse_csv(const std::string& text) {
+  Csv csv;
+  std::stringstream ss(text);
+  std::string line;
+  if (std::getline(ss, line)) csv.columns = split(line, ',');
+  while (std::getline(ss, line))
+    if (!line.empty()) csv.rows.push_back(split(line, ','));
+  return csv;
+}
+
+double Csv::number(std::size_t row, const std::string& column) const {
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (columns[c] != column) continue;
+    const std::string& cell = rows.at(row).at(c);
+    if (cell == "true") return 1;
+    if (cell == "false") return 0;
+    return std::stod(cell);
+  }
+  throw std::out_of_range("no column " + column);
+}
+
 std::vector<pid_t> processes_on_domain(int domain) {
   const std::string needle = "TREP_DOMAIN=" + std::to_string(domain);
   std::vector<pid_t> found;

@@ -52,6 +52,15 @@ struct BackgroundLaunch {
   ChildProcess launcher;
 };
 
+// A CSV with a header row, as `trep-log export` prints it.
+struct Csv {
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+  // The cell of `row` under `column` as a number (true/false as 1/0); throws std::out_of_range.
+  double number(std::size_t row, const std::string& column) const;
+};
+Csv parse_csv(const std::string& text);
+
 // Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
 std::vector<pid_t> processes_on_domain(int domain);
 

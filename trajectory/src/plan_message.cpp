@@ -30,6 +30,7 @@ TrajectoryPlan to_message(const Plan& plan, std::uint64_t plan_id) {
   TrajectoryPlan msg;
   msg.plan_id(plan_id);
   msg.name(plan.name);
+  msg.t_origin_s(plan.t_origin_s);
   for (const Segment& s : plan.segments) {
     TrajectorySegment m;
     m.kind(to_kind(s.kind));
@@ -49,6 +50,9 @@ TrajectoryPlan to_message(const Plan& plan, std::uint64_t plan_id) {
 Plan from_message(const TrajectoryPlan& msg) {
   Plan plan;
   plan.name = msg.name();
+  plan.t_origin_s = msg.t_origin_s();
+  if (!std::isfinite(plan.t_origin_s))
+    throw std::invalid_argument(fmt::format("trajectory plan '{}': non-finite time origin", plan.name));
   double expected_start = msg.segments().empty() ? 0.0 : msg.segments().front().t_start_s();
   for (const TrajectorySegment& m : msg.segments()) {
     Segment s;

@@ -63,6 +63,12 @@ double Plan::end_time_s() const {
   return segments.empty() ? 0.0 : segments.back().t_start_s + segments.back().duration_s;
 }
 
+double Plan::motion_end_s() const {
+  if (segments.empty()) return 0.0;
+  const Segment& last = segments.back();
+  return last.kind == SegmentKind::Hold ? last.t_start_s : end_time_s();
+}
+
 QuinticLaw quintic(double tau) {
   const double t2 = tau * tau, t3 = t2 * tau;
   return {t3 * (10 - 15 * tau + 6 * t2), 30 * t2 * (1 - 2 * tau + t2), 60 * tau * (1 - 3 * tau + 2 * t2)};

@@ -29,16 +29,18 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
                                                                dds::kLatchedWriterProfile);
   std::mutex mutex;
   bool published = false;
-  auto publish = [&](const model::Vec2& start) {
-    const Plan plan = build(start);
+  auto publish = [&](const model::Vec2& start, double t_origin_s) {
+    Plan plan = build(start);
+    plan.t_origin_s = t_origin_s;
     writer.write(to_message(plan, 1));
     published = true;
-    spdlog::info("published plan '{}' from tip [{:.5f}, {:.5f}] m: {} segments, {:.3f} s", plan.name, start.x(),
-                 start.y(), plan.segments.size(), plan.end_time_s());
+    spdlog::info("published plan '{}' from tip [{:.5f}, {:.5f}] m at plant time {:.6f} s: {} segments, {:.3f} s",
+                 plan.name, start.x(), start.y(), t_origin_s, plan.segments.size(), plan.end_time_s());
   };
 
   if (options.start_from_model) {
-    publish(model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q));
+    // Anchored at no state: the plan starts at plant time 0.
+    publish(model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q), 0.0);
     Shutdown::wait();
     return 0;
   }
@@ -49,7 +51,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
           std::lock_guard<std::mutex> lock(mutex);
           if (published) return;
           const model::RobotState s = convert::to_robot_state(msg);
-          publish(model::tip_position(model.params, s.base_x_m, s.q));
+          publish(model::tip_position(model.params, s.base_x_m, s.q), msg.stamp_s());
         }
         anchored.notify_all();
       });

@@ -14,4 +14,11 @@ inline std::array<double, 2> to_array(const model::Vec2& v) { return {v[0], v[1]
 model::RobotState to_robot_state(const PlantState& msg);
 void fill_plant_state(const model::RobotState& state, PlantState& msg);
 
+// The plant time at which a plan ends (its origin plus the end of its last segment): where the
+// plant ends the run and the launcher stops counting. Throws std::invalid_argument on an empty
+// or non-finite plan.
+double plan_end_stamp_s(const TrajectoryPlan& plan);
+// Control periods from the plan's origin to its end.
+std::uint64_t plan_periods(const TrajectoryPlan& plan, double period_s);
+
 }  // namespace trep::convert

@@ -2,6 +2,7 @@
 // Clean shutdown on SIGINT/SIGTERM: the signals are blocked in every thread and taken by one
 // watcher thread, so the rest of the program waits on a condition variable, never in a handler.
 #include <chrono>
+#include <functional>
 
 namespace trep {
 
@@ -18,5 +19,10 @@ class Shutdown {
   // The signal that asked for shutdown, 0 if none.
   static int signal_number();
 };
+
+enum class WaitOutcome { Done, TimedOut, Shutdown };
+// Polls `done` (every few ms) until it holds, `timeout` passes or shutdown is requested: the
+// bounded, Ctrl-C-aware wait of every start-up stage.
+WaitOutcome wait_until(const std::function<bool()>& done, std::chrono::nanoseconds timeout);
 
 }  // namespace trep

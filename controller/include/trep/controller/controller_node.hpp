@@ -1,6 +1,6 @@
 #pragma once
 // The controller process: for every PlantState it evaluates the trajectory plan at the plant's
-// time, runs the law and answers with a JointCommand (same seq) and ControllerDiagnostics.
+// stamp minus the plan's origin, runs the law and answers with a JointCommand (same seq) and ControllerDiagnostics.
 // Inputs: trep/plant/state, trep/trajectory. Outputs: trep/controller/command, .../diagnostics.
 #include <memory>
 #include <string>

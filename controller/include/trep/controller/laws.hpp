@@ -10,7 +10,7 @@
 //
 // Every function here is pure: fixed-size Eigen, no allocation, no I/O, no exceptions; real-time
 // safe. Guards common to all laws: non-finite inputs (state, reference, x_b'') or a non-finite
-// result give the safe command (safe_torque, or zero rate) and nonfinite_guard; sigma_min(J) below
+// result give the safe command (model::safe_stop_torque, or zero rate) and nonfinite_guard; sigma_min(J) below
 // kSingularGuardSigma_m regularizes J+ (singular_guard); torques clip at limits.tau_nm
 // (torque_saturated), joint rates scale down to limits.dq_rad_s (rate_saturated).
 #include "trep/controller/pivs.hpp"
@@ -54,7 +54,7 @@ struct LawParams {
 // The model file's gains; friction left invalid (it is identified, not read from the plant).
 LawParams law_params(const model::TrepModel& model);
 
-enum class CommandMode { Torque, Velocity };
+using model::CommandMode;
 
 struct LawOutput {
   CommandMode mode = CommandMode::Torque;

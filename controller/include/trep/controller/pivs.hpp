@@ -58,13 +58,9 @@ struct LawDiagnostics {
 };
 
 // x_b'' is the base acceleration measured at the start of the period (model.md). Guards: non-finite
-// inputs or result give safe_torque and nonfinite_guard; sigma_min(J) < kSingularGuardSigma_m
+// inputs or result give model::safe_stop_torque and nonfinite_guard; sigma_min(J) < kSingularGuardSigma_m
 // regularizes J+ (singular_guard); the torque is clipped at limits.tau_nm (torque_saturated).
 void pivs_torque(const model::ModelParams& params, const PivsGains& gains, const model::RobotState& state,
                  double base_ddx_m_s2, const TaskReference& ref, TorqueCommand& command, LawDiagnostics& diag);
-
-// The command a guard substitutes when inputs or results are not finite: joint damping toward
-// rest (gravity-free model, so no holding torque is needed), within the torque limits.
-Vec3 safe_torque(const model::ModelParams& params, const Vec3& dq);
 
 }  // namespace trep::controller

@@ -23,7 +23,7 @@ struct LaunchConfig {
   std::string qos_file;
   int domain_id = 0;
   std::string clock = "lockstep";
-  std::string plant = "sim";
+  std::string plant = "sim";         // a PlantProcess key
   std::string output_dir;
   double start_timeout_s = 30;
   double run_timeout_s = 600;
@@ -37,6 +37,16 @@ struct LaunchConfig {
   std::string identify_friction_from;  // run whose log gives <output_dir>/friction.yaml (needs the logger)
   std::string bin_dir;      // where the process executables live (build tree)
 };
+
+// The plant processes a deploy can choose (`plant:`): the same topics, swapped at deploy time.
+struct PlantProcess {
+  const char* key;         // deploy config value
+  const char* name;        // process name in the launcher's messages
+  const char* executable;  // under the build tree
+};
+// Throws std::invalid_argument naming the known keys.
+const PlantProcess& plant_process(const std::string& key);
+std::string plant_keys();  // "sim" etc., for messages
 
 // Reads and validates a deploy YAML; relative paths resolve against `root`. Throws ConfigError.
 LaunchConfig load_launch_config(const std::string& path, const std::string& root);

@@ -57,6 +57,9 @@ struct TaskReference {
   Vec2 a_d = Vec2::Zero();
 };
 
+// What a joint command holds: torques, or joint rates for the drives' rate servo.
+enum class CommandMode { Torque, Velocity };
+
 // Robot state in generalized coordinates.
 struct RobotState {
   double base_x_m = 0;
@@ -173,5 +176,11 @@ double mechanical_energy(const ModelParams& p, const RobotState& s);
 Vec3 null_space_direction(const Mat23& J);
 // det J_vs with J_vs = [J; H_bm] (rows J_x, J_y, H_bm).
 double det_jvs(const Mat23& J, const RowVec3& H_bm);
+
+// Joint damping of the torque-mode safe stop [N m s/rad]: what a guard or a watchdog applies.
+constexpr double kSafeStopDamping_n_m_s_rad = 0.5;
+// The torque-mode safe stop: joint damping toward rest within the torque limits (gravity-free
+// model, so no holding torque is needed); zero for a non-finite rate.
+Vec3 safe_stop_torque(const ModelParams& p, const Vec3& dq);
 
 }  // namespace trep::model

@@ -1,7 +1,8 @@
 #pragma once
 // Tip reference paths in the inertial frame: quintic point-to-point lines, quintic arcs and holds.
-// Evaluation is a pure function of (plan, t): the controller evaluates at the plant's time, so
-// the reference is the same whatever the timing of the processes.
+// Evaluation is a pure function of (plan, t), t on the plan (from its origin): the controller
+// evaluates at the plant's stamp minus the origin, so the reference is the same whatever the
+// timing of the processes and wherever the plant's clock starts.
 #include <Eigen/Core>
 
 #include <string>
@@ -29,8 +30,10 @@ struct Segment {
 
 struct Plan {
   std::string name;
+  double t_origin_s = 0;          // plant time of the plan's t = 0 (the stamp of the state it was anchored at)
   std::vector<Segment> segments;  // contiguous in time, each starting where the previous ended
   double end_time_s() const;
+  double motion_end_s() const;  // the start of the final hold (the end if there is none): where the metrics' hold window starts
 };
 
 using Reference = model::TaskReference;

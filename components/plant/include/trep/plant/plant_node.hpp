@@ -1,0 +1,32 @@
+#pragma once
+// A plant process's DDS side, the same for every backend (plant_sim, hw_bridge):
+// output trep/plant/state every control period; inputs trep/controller/command (the answer to a
+// state, by seq) and trep/trajectory (the plan's end is the run's end, unless a duration is given).
+#include <string>
+
+#include "trep/components/dds.hpp"
+#include "trep/plant/driver.hpp"
+
+namespace trep::plant {
+
+enum class Source { Simulated, Hardware };
+
+struct PlantNodeOptions {
+  std::string participant_name;   // e.g. trep_plant_sim
+  Source source = Source::Simulated;
+  DriverOptions driver;
+  int expect_state_readers = 1;   // matched before the first state goes out
+  double start_timeout_s = 30;
+};
+
+// Configures and activates the backend, waits for the graph (bounded, Ctrl-C honoured), runs the
+// driver, deactivates the backend whatever happened, and prints the run's summary. Returns 0 for
+// a completed or interrupted run, 3 for a run that ended in a fault or a safe stop (said on
+// stderr); throws std::runtime_error for start-up failures.
+int run_plant_node(Backend& backend, const model::ModelParams& params, const PlantNodeOptions& options,
+                   const dds::DdsOptions& dds);
+
+// Exit code of a run that ended in a fault or a safe stop.
+inline constexpr int kExitSafeStop = 3;
+
+}  // namespace trep::plant

@@ -1,0 +1,269 @@
+#include "trep/plant/driver.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+
+#include "trep/components/shutdown.hpp"
+
+namespace trep::plant {
+
+using namespace std::chrono_literals;
+
+void SteadyClock::sleep_until(time_point t) { std::this_thread::sleep_until(t); }
+
+void Mailbox::put(std::uint64_t seq, const Command& command) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (seq < expected_) {
+      ++stale_;
+      return;
+    }
+    if (seq > expected_) {
+      ++unexpected_;
+      return;
+    }
+    command_ = command;
+    have_ = true;
+  }
+  arrived_.notify_all();
+}
+
+void Mailbox::expect(std::uint64_t seq) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (seq != expected_) have_ = false;
+  expected_ = seq;
+}
+
+bool Mailbox::wait_for(std::uint64_t seq, Clock::time_point deadline, Command& out) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!(have_ && expected_ == seq)) {
+    const auto now = std::chrono::steady_clock::now();
+    if (Shutdown::requested() || now >= deadline) return false;
+    // Short waits so that a shutdown request is seen promptly.
+    arrived_.wait_until(lock, std::min(deadline, now + 50ms));
+  }
+  out = command_;
+  return true;
+}
+
+std::uint64_t Mailbox::stale() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stale_;
+}
+
+std::uint64_t Mailbox::unexpected() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return unexpected_;
+}
+
+ClockMode parse_clock_mode(const std::string& name) {
+  if (name == "lockstep") return ClockMode::Lockstep;
+  if (name == "realtime") return ClockMode::Realtime;
+  throw std::invalid_argument("unknown clock mode '" + name + "' (known: lockstep, realtime)");
+}
+
+std::string RunReport::summary(double period_s) const {
+  std::string text = fmt::format(
+      "{} {} steps in {:.3f} s wall (real-time factor {:.2f}); late commands {} ({} before the first, longest burst {}); "
+      "rejected commands {} non-finite, {} wrong mode; stale {}, unexpected {}; failed state writes {}",
+      completed ? "completed" : interrupted ? "interrupted after" : "stopped after", periods, wall_s,
+      static_cast<double>(periods) * period_s / std::max(wall_s, 1e-9), gate.late, gate.late_before_first, gate.max_late_burst,
+      gate.rejected_nonfinite, gate.rejected_mode, stale_commands, unexpected_commands, publish_failures);
+  if (stop != StopReason::None) text += fmt::format("; safe stop ({}) from period {}", to_string(stop), stop_seq);
+  if (!fault.empty()) text += "; fault: " + fault;
+  return text;
+}
+
+PeriodicDriver::PeriodicDriver(Backend& backend, const model::ModelParams& params, const DriverOptions& options,
+                               StateSink& sink)
+    : backend_(backend),
+      params_(params),
+      options_(options),
+      sink_(sink),
+      capabilities_(backend.capabilities()),
+      gate_(params, capabilities_, options.watchdog_periods, options.initial_mode),
+      run_end_s_(std::numeric_limits<double>::quiet_NaN()) {
+  if (options.clock == ClockMode::Lockstep && !capabilities_.lockstep)
+    throw std::invalid_argument("this plant cannot run in lockstep (it cannot step on demand): use the real-time clock");
+  if (!(options.period_s > 0) || !std::isfinite(options.period_s))
+    throw std::invalid_argument("the control period must be finite and > 0");
+  if (!(options.deadline_fraction > 0 && options.deadline_fraction <= 1))
+    throw std::invalid_argument("the deadline fraction must be in (0, 1]");
+}
+
+void PeriodicDriver::set_run_end(double end_stamp_s) {
+  run_end_s_.store(end_stamp_s);
+  if (options_.clock != ClockMode::Lockstep) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!pending_publish_ || done_) return;
+    pending_publish_ = false;
+    publish_or_hold();
+  }
+  changed_.notify_all();
+}
+
+void PeriodicDriver::request_stop() { stop_requested_.store(true); }
+
+void PeriodicDriver::fail(const char* what) {
+  report_.fault = fmt::format("{}: {}", what, backend_.last_error());
+}
+
+bool PeriodicDriver::read_sample() {
+  if (backend_.read(sample_) != Status::Ok) {
+    fail("cannot read the plant");
+    return false;
+  }
+  if (!have_first_) {
+    have_first_ = true;
+    if (options_.duration_s > 0) run_end_s_.store(sample_.stamp_s + options_.duration_s);
+  }
+  return true;
+}
+
+bool PeriodicDriver::end_reached() const {
+  // Half a period of slack: the state at the end itself is not published (the run covers [start, end)).
+  const double end = run_end_s_.load();
+  return !std::isnan(end) && sample_.stamp_s >= end - 0.5 * options_.period_s;
+}
+
+void PeriodicDriver::publish() {
+  report_msg_.seq = k_;
+  report_msg_.sample = sample_;
+  report_msg_.late_commands = gate_.counters().late;
+  report_msg_.safe_stop = safe_stop_last_;
+  if (!sink_.publish(report_msg_)) ++report_.publish_failures;
+}
+
+bool PeriodicDriver::step(const Command* fresh) {
+  if (stop_requested_.load()) gate_.request_stop();
+  const Command& command = gate_.decide(fresh, sample_.state);
+  safe_stop_last_ = gate_.stopped();
+  if (safe_stop_last_ && report_.stop == StopReason::None) {
+    report_.stop = gate_.stop_reason();
+    report_.stop_seq = k_;
+  }
+  if (backend_.write(command) != Status::Ok) {
+    fail("cannot command the plant");
+    return false;
+  }
+  const Status advanced = backend_.advance();
+  if (advanced != Status::Ok) {
+    fail(advanced == Status::Timeout ? "the plant did not reach the next period in time" : "cannot advance the plant");
+    return false;
+  }
+  ++k_;
+  ++report_.periods;
+  return read_sample();
+}
+
+void PeriodicDriver::publish_or_hold() {
+  if (std::isnan(run_end_s_.load())) {
+    pending_publish_ = true;  // set_run_end() publishes it
+  } else if (end_reached()) {
+    report_.completed = true;
+    done_ = true;
+  } else {
+    publish();
+  }
+}
+
+void PeriodicDriver::start() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    started_ = true;
+    progress_ = std::chrono::steady_clock::now();
+    if (!read_sample()) {
+      done_ = true;
+    } else if (end_reached()) {
+      report_.completed = true;
+      done_ = true;
+    } else {
+      publish();  // state 0 goes out at once: the plan is anchored at it
+    }
+  }
+  changed_.notify_all();
+}
+
+void PeriodicDriver::on_command(std::uint64_t seq, const Command& command) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!started_ || done_) return;
+    if (seq != k_ || pending_publish_) {
+      // Pending: state k is not out yet, so nothing can answer it.
+      ++(seq < k_ ? report_.stale_commands : report_.unexpected_commands);
+      return;
+    }
+    if (!step(&command)) {
+      done_ = true;
+    } else {
+      publish_or_hold();
+    }
+    progress_ = std::chrono::steady_clock::now();
+  }
+  changed_.notify_all();
+}
+
+RunReport PeriodicDriver::wait() {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto stall = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(options_.command_timeout_s));
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!done_) {
+    if (Shutdown::requested()) {
+      report_.interrupted = true;
+      break;
+    }
+    changed_.wait_for(lock, 20ms);
+    if (!done_ && std::chrono::steady_clock::now() - progress_ > stall) {
+      report_.fault = pending_publish_
+                          ? fmt::format("no trajectory plan (the run's end) within {} s of state {}",
+                                        options_.command_timeout_s, k_ - 1)
+                          : fmt::format("no command answering state {} within {} s", k_, options_.command_timeout_s);
+      break;
+    }
+  }
+  done_ = true;  // a command after this must not step any more
+  report_.gate = gate_.counters();
+  report_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report_;
+}
+
+RunReport PeriodicDriver::run_realtime(Clock& clock, CommandInbox& inbox) {
+  const auto period = std::chrono::duration_cast<Clock::time_point::duration>(
+      std::chrono::duration<double>(options_.period_s));
+  const auto deadline_after = std::chrono::duration_cast<Clock::time_point::duration>(
+      std::chrono::duration<double>(options_.period_s * options_.deadline_fraction));
+  const Clock::time_point t0 = clock.now();
+  bool ok = read_sample();
+  while (ok) {
+    if (Shutdown::requested()) {
+      report_.interrupted = true;
+      break;
+    }
+    if (end_reached()) {
+      report_.completed = true;
+      break;
+    }
+    inbox.expect(k_);
+    publish();
+    // The deadline runs from the state going out: a plant that woke late does not blame the controller.
+    Command fresh;
+    const bool on_time = inbox.wait_for(k_, clock.now() + deadline_after, fresh);
+    if (Shutdown::requested()) {
+      report_.interrupted = true;
+      break;
+    }
+    ok = step(on_time ? &fresh : nullptr);
+    if (ok && !capabilities_.paced_by_device) clock.sleep_until(t0 + static_cast<Clock::time_point::rep>(k_) * period);
+  }
+  report_.gate = gate_.counters();
+  report_.wall_s = std::chrono::duration<double>(clock.now() - t0).count();
+  return report_;
+}
+
+}  // namespace trep::plant

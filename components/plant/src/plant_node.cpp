@@ -1,0 +1,144 @@
+#include "trep/plant/plant_node.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <trepPubSubTypes.h>
+
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+
+#include "trep/components/convert.hpp"
+#include "trep/components/shutdown.hpp"
+
+namespace trep::plant {
+namespace {
+
+using StateWriter = dds::Writer<PlantState, PlantStatePubSubType>;
+
+// The driver's reports as trep/plant/state samples. Called on the loop's thread only.
+class DdsStateSink : public StateSink {
+ public:
+  DdsStateSink(StateWriter& writer, Source source) : writer_(writer) {
+    msg_.source(source == Source::Hardware ? PLANT_HARDWARE : PLANT_SIMULATED);
+  }
+  bool publish(const StateReport& r) override {
+    msg_.seq(r.seq);
+    msg_.stamp_s(r.sample.stamp_s);
+    convert::fill_plant_state(r.sample.state, msg_);
+    msg_.base_ddx_m_s2(r.sample.base_ddx_m_s2);
+    msg_.ddq(convert::to_array(r.sample.ddq_rad_s2));
+    msg_.tau_applied(convert::to_array(r.sample.tau_applied_nm));
+    msg_.torque_limited(r.sample.torque_limited);
+    msg_.late_commands(r.late_commands);
+    msg_.safe_stop(r.safe_stop);
+    return writer_.write(msg_);
+  }
+
+ private:
+  StateWriter& writer_;
+  PlantState msg_;
+};
+
+Command to_command(const JointCommand& msg) {
+  Command c;
+  c.mode = msg.mode() == COMMAND_VELOCITY ? CommandMode::Velocity : CommandMode::Torque;
+  c.tau_nm = convert::to_vec3(msg.tau());
+  c.dq_ref_rad_s = convert::to_vec3(msg.dq_ref());
+  return c;
+}
+
+// Deactivates the backend on every way out of the run, exceptions included.
+class Activation {
+ public:
+  explicit Activation(Backend& backend) : backend_(backend) {}
+  ~Activation() {
+    if (backend_.deactivate() != Status::Ok) spdlog::error("deactivating the plant failed: {}", backend_.last_error());
+  }
+  Activation(const Activation&) = delete;
+  Activation& operator=(const Activation&) = delete;
+
+ private:
+  Backend& backend_;
+};
+
+}  // namespace
+
+int run_plant_node(Backend& backend, const model::ModelParams& params, const PlantNodeOptions& options,
+                   const dds::DdsOptions& dds_options) {
+  if (backend.configure() != Status::Ok) throw std::runtime_error("cannot configure the plant: " + backend.last_error());
+  if (backend.activate() != Status::Ok) throw std::runtime_error("cannot activate the plant: " + backend.last_error());
+  Activation activation(backend);
+  const bool lockstep = options.driver.clock == ClockMode::Lockstep;
+
+  dds::Participant participant(options.participant_name, dds_options);
+  StateWriter state_writer(participant, dds::kPlantStateTopic, dds::kStreamWriterProfile);
+  DdsStateSink sink(state_writer, options.source);
+  PeriodicDriver driver(backend, params, options.driver, sink);
+  Mailbox mailbox;
+  dds::Reader<JointCommand, JointCommandPubSubType> command_reader(
+      participant, dds::kCommandTopic, dds::kStreamReaderProfile, [&](const JointCommand& msg, const auto&) {
+        if (lockstep) {
+          driver.on_command(msg.seq(), to_command(msg));
+        } else {
+          mailbox.put(msg.seq(), to_command(msg));
+        }
+      });
+  std::atomic<bool> have_plan{false};
+  dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plan_reader(
+      participant, dds::kTrajectoryTopic, dds::kLatchedReaderProfile, [&](const TrajectoryPlan& msg, const auto&) {
+        if (options.driver.duration_s > 0 || have_plan.exchange(true)) return;  // the first plan sets the end
+        try {
+          const double end_s = convert::plan_end_stamp_s(msg);
+          spdlog::info("plan '{}': the run ends at plant time {:.6f} s", msg.name(), end_s);
+          driver.set_run_end(end_s);
+        } catch (const std::invalid_argument& e) {
+          spdlog::error("{}: ignored", e.what());
+          have_plan = false;
+        }
+      });
+
+  spdlog::info("waiting for {} state reader(s) and a command writer", options.expect_state_readers);
+  const auto timeout = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(options.start_timeout_s));
+  const WaitOutcome matched = wait_until(
+      [&] { return state_writer.matched() >= options.expect_state_readers && command_reader.matched() >= 1; }, timeout);
+  if (matched == WaitOutcome::Shutdown) {
+    spdlog::info("interrupted while waiting for the graph");
+    return 0;
+  }
+  if (matched == WaitOutcome::TimedOut)
+    throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s",
+                                         state_writer.matched(), options.expect_state_readers, dds::kPlantStateTopic,
+                                         command_reader.matched(), dds::kCommandTopic, options.start_timeout_s));
+  spdlog::info("graph matched: running {} at {} s per period{}", lockstep ? "lockstep" : "in real time",
+               options.driver.period_s,
+               options.driver.duration_s > 0 ? fmt::format(" for {} s", options.driver.duration_s)
+                                             : std::string(" until the plan's end"));
+
+  RunReport report;
+  if (lockstep) {
+    driver.start();
+    report = driver.wait();
+  } else {
+    SteadyClock clock;
+    report = driver.run_realtime(clock, mailbox);
+    report.stale_commands = mailbox.stale();
+    report.unexpected_commands = mailbox.unexpected();
+  }
+  // Readers must hold every state before this process (and its writer history) goes away; bounded,
+  // so that a dead reader cannot hold the exit.
+  state_writer.wait_for_acknowledgments(std::chrono::seconds(2));
+  spdlog::info("{}", report.summary(options.driver.period_s));
+  if (!report.fault.empty()) {
+    spdlog::error("fault: {}", report.fault);
+    return kExitSafeStop;
+  }
+  if (report.stop != StopReason::None) {
+    spdlog::error("the run ended in a safe stop ({}) from period {}", to_string(report.stop), report.stop_seq);
+    return kExitSafeStop;
+  }
+  return 0;
+}
+
+}  // namespace trep::plant
