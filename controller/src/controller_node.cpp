@@ -30,9 +30,7 @@ struct ControllerNode::Impl {
         state_reader(participant, dds::kPlantStateTopic, dds::kStreamReaderProfile,
                      [this](const PlantState& msg, const auto&) { on_state(msg); }) {
     diagnostics.law(law_name(options.law));
-    diagnostics.b_b(options.law == Law::Pinv                          ? 0.0
-                    : law_mode(options.law) == CommandMode::Velocity ? options.params.velocity.b_b
-                                                                     : options.params.pivs.b_b);
+    diagnostics.b_b(law_b_b(options.law, options.params));
   }
 
   void on_plan(const TrajectoryPlan& msg) {

@@ -52,7 +52,18 @@ LawParams law_params(const model::TrepModel& model) {
   return p;
 }
 
-CommandMode law_mode(Law law) { return law == Law::PivsVelocity ? CommandMode::Velocity : CommandMode::Torque; }
+CommandMode law_mode(Law law) {
+  return law == Law::PivsVelocity || law == Law::PinvVelocity ? CommandMode::Velocity : CommandMode::Torque;
+}
+
+double law_b_b(Law law, const LawParams& params) {
+  switch (law) {
+    case Law::Pinv:
+    case Law::PinvVelocity: return 0.0;
+    case Law::PivsVelocity: return params.velocity.b_b;
+    default: return params.pivs.b_b;
+  }
+}
 
 void pivs_sr_torque(const model::ModelParams& params, const PivsGains& gains, const PivsSrParams& sr,
                     const FrictionModel& friction, const model::RobotState& state, double base_ddx_m_s2,
@@ -171,9 +182,12 @@ void compute_command(Law law, const model::ModelParams& params, const LawParams&
     case Law::PivsSr:
       pivs_sr_torque(params, gains.pivs, gains.pivs_sr, gains.friction, state, base_ddx_m_s2, ref, torque, out.diag);
       break;
-    case Law::PivsVelocity: {
+    case Law::PivsVelocity:
+    case Law::PinvVelocity: {
+      VelocityLawGains velocity = gains.velocity;
+      velocity.b_b = law_b_b(law, gains);
       RateCommand rate;
-      pivs_velocity(params, gains.velocity, state, ref, rate, out.diag);
+      pivs_velocity(params, velocity, state, ref, rate, out.diag);
       if (!std::isfinite(base_ddx_m_s2)) {
         out.diag.nonfinite_guard = true;
         rate.dq_ref.setZero();

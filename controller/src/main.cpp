@@ -10,7 +10,7 @@ int main(int argc, char** argv) {
   trep::CommonOptions common;
   trep::add_common_options(app, common);
   std::string law = "pivs";
-  app.add_option("--law", law, "control law: pivs (default), pinv (b_b = 0), pivs_velocity, scvs, pivs_sr");
+  app.add_option("--law", law, "control law: pivs (default), pinv (b_b = 0), pivs_velocity, pinv_velocity (b_b = 0), scvs, pivs_sr");
   std::string friction_file;
   app.add_option("--friction", friction_file,
                  "identified joint friction model (YAML viscous_n_m_s_rad: [3]) for pivs_sr's feed-forward")

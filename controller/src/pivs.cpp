@@ -18,6 +18,7 @@ struct LawEntry {
 constexpr LawEntry kLaws[] = {{Law::Pivs, "pivs"},
                               {Law::Pinv, "pinv"},
                               {Law::PivsVelocity, "pivs_velocity"},
+                              {Law::PinvVelocity, "pinv_velocity"},
                               {Law::Scvs, "scvs"},
                               {Law::PivsSr, "pivs_sr"}};
 
@@ -37,8 +38,6 @@ const char* law_name(Law law) {
     if (e.law == law) return e.name;
   return "unknown";
 }
-
-double law_b_b(Law law, const model::TaskGains& gains) { return law == Law::Pinv ? 0.0 : gains.b_b; }
 
 void pivs_torque(const model::ModelParams& params, const PivsGains& gains, const model::RobotState& state,
                  double base_ddx_m_s2, const TaskReference& ref, TorqueCommand& command, LawDiagnostics& diag) {

@@ -34,7 +34,7 @@ namespace {
 using test_support::trep_model;
 const model::ModelParams& params() { return trep_model().params; }
 
-const Law kAllLaws[] = {Law::Pivs, Law::Pinv, Law::PivsVelocity, Law::Scvs, Law::PivsSr};
+const Law kAllLaws[] = {Law::Pivs, Law::Pinv, Law::PivsVelocity, Law::PinvVelocity, Law::Scvs, Law::PivsSr};
 
 constexpr double kEqualityTolerance = 1e-9;    // pivs_sr vs pivs [rad/s^2, N m]
 constexpr double kConstraintTolerance = 1e-9;  // SCVS constraint [kg m/s^2] and task [m/s^2]
@@ -155,13 +155,17 @@ TEST(LawNames, ParseRoundTripsAndTheErrorListsEveryLaw) {
     controller::parse_law("scvz");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "unknown control law 'scvz' (known: pivs, pinv, pivs_velocity, scvs, pivs_sr)");
+    EXPECT_EQ(std::string(e.what()), "unknown control law 'scvz' (known: pivs, pinv, pivs_velocity, pinv_velocity, scvs, pivs_sr)");
   }
   EXPECT_EQ(controller::law_mode(Law::PivsVelocity), CommandMode::Velocity);
+  EXPECT_EQ(controller::law_mode(Law::PinvVelocity), CommandMode::Velocity);
   for (Law law : {Law::Pivs, Law::Pinv, Law::Scvs, Law::PivsSr})
     EXPECT_EQ(controller::law_mode(law), CommandMode::Torque);
-  EXPECT_EQ(controller::law_b_b(Law::Pinv, trep_model().gains), 0.0);
-  EXPECT_EQ(controller::law_b_b(Law::PivsSr, trep_model().gains), trep_model().gains.b_b);
+  const LawParams p = controller::law_params(trep_model());
+  EXPECT_EQ(controller::law_b_b(Law::Pinv, p), 0.0);
+  EXPECT_EQ(controller::law_b_b(Law::PinvVelocity, p), 0.0);
+  EXPECT_EQ(controller::law_b_b(Law::PivsVelocity, p), trep_model().velocity_gains.b_b);
+  EXPECT_EQ(controller::law_b_b(Law::PivsSr, p), trep_model().gains.b_b);
 }
 
 TEST(LawParamsFromModel, CarriesTheModelFileGainsAndNoFrictionModel) {
@@ -310,6 +314,25 @@ TEST(PivsSr, EqualsPivsFarFromTheSingularityWithItsExtraTermsOff) {
       EXPECT_LT((sr.tau - pivs.tau).cwiseAbs().maxCoeff(), kEqualityTolerance) << "trial " << trial << " variant " << v;
       EXPECT_EQ(sr_diag.dls_damping_m, 0.0);
     }
+  }
+}
+
+TEST(PinvVelocity, IsTheVelocityLawWithoutItsVibrationTerm) {
+  std::mt19937 rng(515);
+  LawParams p = controller::law_params(trep_model());
+  ASSERT_NE(p.velocity.b_b, 0.0);
+  LawParams zero = p;
+  zero.velocity.b_b = 0;
+  for (int trial = 0; trial < kRandomTrials; ++trial) {
+    const model::RobotState s = random_far_state(rng);
+    const controller::TaskReference ref = random_reference(rng, s);
+    LawOutput pinv, expected, pivs;
+    controller::compute_command(Law::PinvVelocity, params(), p, s, 0.0, ref, pinv);
+    controller::compute_command(Law::PivsVelocity, params(), zero, s, 0.0, ref, expected);
+    controller::compute_command(Law::PivsVelocity, params(), p, s, 0.0, ref, pivs);
+    EXPECT_EQ(pinv.mode, CommandMode::Velocity);
+    EXPECT_EQ(pinv.dq_ref, expected.dq_ref) << "trial " << trial;
+    if (s.base_x_m != 0) EXPECT_NE(pinv.dq_ref, pivs.dq_ref) << "trial " << trial;
   }
 }
 

@@ -4,6 +4,7 @@
 //
 //   pivs, pinv     resolved acceleration, paper (21)-(24) (pinv: b_b = 0)            -> torque
 //   pivs_velocity  resolved velocity, paper (25)-(26)                                  -> joint rate
+//   pinv_velocity  the same with b_b = 0 (plain pseudoinverse rate control)            -> joint rate
 //   scvs           singularity-consistent vibration suppression, paper (12)-(16)       -> torque
 //   pivs_sr        PIVS + null-space damping + friction feed-forward (with a friction
 //                  model) or feedback-only damped least squares (without one), issue 4 -> torque
@@ -121,5 +122,8 @@ void compute_command(Law law, const model::ModelParams& params, const LawParams&
                      double base_ddx_m_s2, const TaskReference& ref, LawOutput& out);
 
 CommandMode law_mode(Law law);
+// The vibration gain b_b `law` runs with: 0 for pinv and pinv_velocity, the velocity law's for
+// pivs_velocity, the torque law's (controller.b_b) for the others.
+double law_b_b(Law law, const LawParams& params);
 
 }  // namespace trep::controller

@@ -17,15 +17,12 @@ using model::Vec2;
 using model::Vec3;
 
 // The control laws of this project (laws.hpp has the new ones and the dispatch compute_command).
-enum class Law { Pivs, Pinv, PivsVelocity, Scvs, PivsSr };
+enum class Law { Pivs, Pinv, PivsVelocity, PinvVelocity, Scvs, PivsSr };
 
-// "pivs", "pinv", "pivs_velocity", "scvs" or "pivs_sr"; throws std::invalid_argument naming the
+// "pivs", "pinv", "pivs_velocity", "pinv_velocity", "scvs" or "pivs_sr"; throws std::invalid_argument naming the
 // unknown law and all known ones.
 Law parse_law(const std::string& name);
 const char* law_name(Law law);
-// Torque-level b_b used by `law`: 0 for pinv, the model's controller.b_b for the others
-// (pivs_velocity's own b_b is model::VelocityLawGains::b_b).
-double law_b_b(Law law, const model::TaskGains& gains);
 
 using model::TaskReference;
 
