@@ -1,0 +1,2 @@
+# hw_bridge: the protocol library (unit) and the emulator process driven by a test bridge (integration).
+trep_add_test(test_hw_protocol SOURCES test_protocol.cpp ../../bench/alloc_counter.cpp LIBS trep_hw_protocol)
