@@ -3,3 +3,13 @@ find_package(ZLIB REQUIRED)
 add_library(trep_hw_protocol STATIC src/protocol.cpp src/device_config.cpp src/conversions.cpp src/udp_link.cpp)
 target_include_directories(trep_hw_protocol PUBLIC include)
 target_link_libraries(trep_hw_protocol PUBLIC trep_config trep_model PRIVATE ZLIB::ZLIB fmt::fmt)
+
+# The emulated robot: the Simbody plant behind the protocol. Simbody TUs must not see NDEBUG.
+add_library(trep_robot_emulator_lib STATIC src/emulator.cpp src/emulator_parts.cpp)
+target_link_libraries(trep_robot_emulator_lib PUBLIC trep_hw_protocol trep_plant_sim_lib PRIVATE fmt::fmt spdlog::spdlog)
+target_compile_options(trep_robot_emulator_lib PRIVATE -UNDEBUG)
+
+# run_main (one-line errors, exit 2) lives in trep_dds; the emulator creates no participant.
+add_executable(trep_robot_emulator src/emulator_main.cpp)
+target_compile_options(trep_robot_emulator PRIVATE -UNDEBUG)
+target_link_libraries(trep_robot_emulator PRIVATE trep_robot_emulator_lib trep_dds CLI11::CLI11)
