@@ -1,186 +1,16 @@
 // trep_robot_emulator as a process, driven by this test acting as the bridge over UDP with the
-// protocol library: paced stepping, enable, watchdog, e-stop, corrupted commands, delay and loss,
+// protocol library, in paced mode: stepping, enable, watchdog, e-stop, corrupted commands,
 // tare and homing, clean stops and bad input. Every test ends its process (ChildProcess) and its
 // files (TempDir); ports are ephemeral.
 #include <gtest/gtest.h>
 #include <signal.h>
 
-#include <cmath>
-#include <cstring>
-#include <functional>
-#include <memory>
-#include <map>
-#include <optional>
-#include <sstream>
 #include <thread>
 
-#include "../support/programs.hpp"
-#include "trep/hw_bridge/conversions.hpp"
-#include "trep/hw_bridge/device_config.hpp"
-#include "trep/hw_bridge/protocol.hpp"
-#include "trep/hw_bridge/udp_link.hpp"
+#include "emulator_bridge.hpp"
 
 using namespace trep::hw_bridge;
-using trep::model::Vec3;
-namespace ts = trep::test_support;
-using std::chrono::milliseconds;
-
-namespace {
-
-const trep::model::TrepModel& model() {
-  static const trep::model::TrepModel m = trep::model::load_model(TREP_MODEL_FILE);
-  return m;
-}
-
-const DeviceConfig& device() {
-  static const DeviceConfig d = load_device_config(ts::source("hw_bridge/device.yaml"), model().params.limits);
-  return d;
-}
-
-// The emulator's CSV log, by column name.
-struct Log {
-  std::map<std::string, std::size_t> column;
-  std::vector<std::vector<double>> rows;
-  double at(std::size_t row, const std::string& name) const { return rows.at(row).at(column.at(name)); }
-  Vec3 vec(std::size_t row, const std::string& prefix) const {
-    return {at(row, prefix + "0"), at(row, prefix + "1"), at(row, prefix + "2")};
-  }
-};
-
-Log parse_log(const std::string& text) {
-  Log log;
-  std::istringstream in(text);
-  std::string line;
-  std::getline(in, line);
-  std::istringstream header(line);
-  std::size_t i = 0;
-  for (std::string name; std::getline(header, name, ',');) log.column[name] = i++;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::istringstream cells(line);
-    for (std::string cell; std::getline(cells, cell, ',');) row.push_back(std::stod(cell));
-    log.rows.push_back(row);
-  }
-  return log;
-}
-
-// This test as the bridge: a UDP endpoint on an ephemeral port and the emulator sending to it.
-class TestBridge {
- public:
-  explicit TestBridge(const std::vector<std::string>& flags)
-      : link_(Endpoint{0x7F000001, 0}),
-        child_("trep_robot_emulator", argv(flags), {}, dir_.file("out"), dir_.file("err")) {}
-
-  // The next datagram from the emulator, decoded (nullopt on timeout or once it has exited).
-  std::optional<SensorPacket> receive(milliseconds timeout = milliseconds(3000)) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      std::array<std::uint8_t, kMaxDatagramSize> buf{};
-      Datagram dg;
-      if (link_.receive(buf.data(), buf.size(), dg, milliseconds(20)) == ReceiveStatus::packet) {
-        SensorPacket p;
-        const PacketStatus s = sensors_.receive(buf.data(), dg.length, p);
-        EXPECT_EQ(s, PacketStatus::ok) << to_string(s);
-        robot_ = dg.from;
-        if (s == PacketStatus::ok) return p;
-      } else if (!child_.running()) {
-        return std::nullopt;
-      }
-    }
-    return std::nullopt;
-  }
-
-  CommandPacket make(const SensorPacket& s, const Vec3& rate, std::uint8_t enable) {
-    CommandPacket c;
-    c.seq = next_seq_++;
-    c.answers_seq = s.seq;
-    c.answers_robot_time_ns = s.robot_time_ns;
-    c.joint_rate_rad_s = {rate[0], rate[1], rate[2]};
-    c.enable_bits = enable;
-    return c;
-  }
-  void send(const CommandPacket& c) {
-    CommandBytes b;
-    encode(c, b);
-    send_bytes(b.data(), b.size());
-  }
-  void send_bytes(const std::uint8_t* data, std::size_t len) { ASSERT_TRUE(link_.send(robot_, data, len)); }
-  void answer(const SensorPacket& s, const Vec3& rate, std::uint8_t enable) { send(make(s, rate, enable)); }
-
-  // Answers every sensor packet with `respond` (nullopt: stay silent) until the emulator exits.
-  void serve(const std::function<std::optional<CommandPacket>(const SensorPacket&)>& respond) {
-    while (auto s = receive()) {
-      received_.push_back(*s);
-      if (auto c = respond(*s)) send(*c);
-    }
-  }
-
-  int finish(milliseconds timeout = milliseconds(60000)) {
-    const auto status = child_.wait_for(timeout);
-    if (!status) {
-      ADD_FAILURE() << "emulator did not exit; stderr: " << err();
-      return child_.stop();
-    }
-    return *status;
-  }
-
-  std::map<std::string, double> summary() const {
-    std::map<std::string, double> values;
-    const std::string out = ts::read_file(dir_.file("out"));
-    const auto at = out.find("summary ");
-    if (at == std::string::npos) return values;
-    std::istringstream words(out.substr(at + 8, out.find('\n', at) - at - 8));
-    for (std::string w; words >> w;) {
-      const auto eq = w.find('=');
-      if (eq != std::string::npos && w.find_first_not_of("0123456789.", eq + 1) == std::string::npos)
-        values[w.substr(0, eq)] = std::stod(w.substr(eq + 1));
-    }
-    return values;
-  }
-  Log log() const { return parse_log(ts::read_file(dir_.file("log.csv"))); }
-  std::string log_text() const { return ts::read_file(dir_.file("log.csv")); }
-  std::string err() const { return ts::read_file(dir_.file("err")); }
-  std::string out() const { return ts::read_file(dir_.file("out")); }
-  const std::vector<SensorPacket>& received() const { return received_; }
-  trep::ChildProcess& process() { return child_; }
-  const Endpoint& robot() const { return robot_; }
-  const Receiver<SensorPacket>& sensors() const { return sensors_; }
-  std::uint64_t take_seq() { return next_seq_++; }
-  void set_next_seq(std::uint64_t s) { next_seq_ = s; }
-  const ts::TempDir& dir() const { return dir_; }
-
- private:
-  std::vector<std::string> argv(const std::vector<std::string>& flags) const {
-    std::vector<std::string> a = {ts::binary("hw_bridge/trep_robot_emulator"), "--bridge", link_.local().to_string(),
-                                  "--port", "0", "--log", dir_.file("log.csv")};
-    a.insert(a.end(), flags.begin(), flags.end());
-    return a;
-  }
-
-  ts::TempDir dir_;
-  UdpLink link_;
-  trep::ChildProcess child_;
-  Endpoint robot_;
-  Receiver<SensorPacket> sensors_;
-  std::vector<SensorPacket> received_;
-  std::uint64_t next_seq_ = 1;
-};
-
-// Answers with enable 0 until the robot first reports ARMED (PROTOCOL.md: the start-up re-arm),
-// then `after` decides.
-std::function<std::optional<CommandPacket>(const SensorPacket&)> arming(
-    TestBridge& b, const std::function<std::optional<CommandPacket>(const SensorPacket&)>& after) {
-  auto armed_once = std::make_shared<bool>(false);
-  return [&b, after, armed_once](const SensorPacket& s) -> std::optional<CommandPacket> {
-    *armed_once = *armed_once || (s.amplifier_status & amp_status::kArmed) != 0;
-    if (!*armed_once) return b.make(s, Vec3::Zero(), 0);
-    return after(s);
-  };
-}
-
-Vec3 rate_for(std::uint64_t seq) { return Vec3(1e-3, -5e-4, 2e-4) * static_cast<double>(seq % 97); }
-
-}  // namespace
+using namespace trep::hw_bridge::emulator_test;
 
 TEST(RobotEmulator, PacedStepsExactlyOnCommandsAndLogsTheAppliedRates) {
   std::string first_log;
@@ -309,32 +139,6 @@ TEST(RobotEmulator, WatchdogStopsWhenTheBridgeGoesSilentAndStaysStopped) {
   EXPECT_EQ(sum.at("paced_timeouts"), kSilentUntil - kLast);
 }
 
-TEST(RobotEmulator, WatchdogInRealTime) {
-  TestBridge b({"--duration", "0.5"});
-  std::uint64_t last_answered = 0;
-  b.serve(arming(b, [&](const SensorPacket& s) -> std::optional<CommandPacket> {
-    if (s.seq > 200) return std::nullopt;
-    last_answered = s.seq;
-    return b.make(s, Vec3(0.1, 0.0, 0.0), kEnableAll);
-  }));
-  ASSERT_EQ(b.finish(), 0) << b.err();
-  const Log log = b.log();
-  ASSERT_EQ(log.rows.size(), 500u);
-  // The answer to packet 200 arrives within period 200 or 201: stopped by N + 2 periods after it.
-  const std::uint64_t n = device().watchdog_periods;
-  std::uint64_t first_stopped = 0;
-  for (std::uint64_t seq = 150; seq <= 500 && first_stopped == 0; ++seq)
-    if (log.at(seq - 1, "watchdog_tripped") == 1) first_stopped = seq;
-  ASSERT_NE(first_stopped, 0u);
-  EXPECT_GE(first_stopped, last_answered + n);
-  EXPECT_LE(first_stopped, last_answered + n + 2);
-  for (std::uint64_t seq = first_stopped; seq <= 500; ++seq) {
-    EXPECT_EQ(log.at(seq - 1, "enable_bits"), 0);
-    EXPECT_EQ(log.vec(seq - 1, "dq_ref"), Vec3::Zero());
-  }
-  EXPECT_EQ(b.summary().at("watchdog_trips"), 1);
-}
-
 TEST(RobotEmulator, EstopBySignalLatchesAndIsReported) {
   TestBridge b({"--paced"});  // until stopped
   std::uint64_t pressed_at = 0, seen_pressed = 0, released_at = 0, seen_released = 0, rearm_at = 0;
@@ -439,32 +243,6 @@ TEST(RobotEmulator, CorruptedCommandsAreCountedAndNeverApplied) {
   EXPECT_EQ(sum.at("accepted"), 200);
   EXPECT_EQ(sum.at("rejected"), total);
   EXPECT_EQ(b.received().back().rejected_commands, total - 1);  // the last period's bad one came after it
-}
-
-TEST(RobotEmulator, RunsWithDelayAndLossAndCountsTheLosses) {
-  TestBridge b({"--duration", "2", "--delay-us", "200", "--loss", "0.01"});
-  std::uint64_t answers = 0;
-  b.serve(arming(b, [&](const SensorPacket& s) {
-    ++answers;
-    return b.make(s, Vec3(0.05, -0.05, 0.05), kEnableAll);
-  }));
-  ASSERT_EQ(b.finish(), 0) << b.err();
-  const auto sum = b.summary();
-  EXPECT_EQ(sum.at("periods"), 2000);
-  EXPECT_GT(sum.at("sensor_lost"), 0);
-  EXPECT_GT(sum.at("command_lost"), 0);
-  EXPECT_EQ(sum.at("sensor_sent") + sum.at("sensor_lost"), 2000);
-  // Loopback loses nothing itself: the gaps the bridge saw are the emulator's losses, exactly.
-  EXPECT_EQ(b.sensors().guard().skipped(), sum.at("sensor_lost"));
-  EXPECT_EQ(b.received().size(), sum.at("sensor_sent"));
-  EXPECT_LE(sum.at("accepted") + sum.at("rejected") + sum.at("command_lost"), answers + 1);
-  EXPECT_GE(sum.at("accepted") + sum.at("rejected") + sum.at("command_lost"), answers - 2);  // the last in flight
-  EXPECT_EQ(sum.at("watchdog_trips"), 0) << b.out();
-  const Log log = b.log();
-  std::size_t applied = 0;
-  for (std::size_t i = 0; i < log.rows.size(); ++i) applied += log.at(i, "enable_bits") == kEnableAll;
-  EXPECT_GT(applied, 1900u) << b.out();
-  std::printf("%s", b.out().c_str());  // the step-time figures, for the record
 }
 
 TEST(RobotEmulator, TareAndHomeThroughTheLibrary) {

@@ -176,7 +176,8 @@ struct EmulatorOptions {
 
 // Counters for the exit summary and the tests.
 struct EmulatorStats {
-  std::uint64_t periods = 0, sensor_sent = 0, sensor_lost = 0, send_errors = 0, command_lost = 0;
+  std::uint64_t periods = 0, sensor_sent = 0, sensor_lost = 0, send_errors = 0;
+  std::uint64_t command_received = 0, command_lost = 0;  // datagrams read; of them lost by the emulation
   std::uint64_t delay_overflow = 0, paced_timeouts = 0, watchdog_trips = 0, estop_presses = 0, late_ticks = 0;
   PacketCounters commands;
 };

@@ -47,6 +47,10 @@ class UdpLink {
   // One datagram, without blocking; false when the kernel refused it (errno kept in last_errno()).
   // Real-time safe.
   bool send(const Endpoint& to, const std::uint8_t* data, std::size_t len) noexcept;
+  // Answers where `received` came from (the bridge's reply to each sensor packet). Real-time safe.
+  bool reply(const Datagram& received, const std::uint8_t* data, std::size_t len) noexcept {
+    return send(received.from, data, len);
+  }
   // Waits up to `timeout` (0: just look) for one datagram; `out.length` is its full length even
   // when it did not fit into `capacity`. A signal ends the wait early as a timeout. Real-time safe.
   ReceiveStatus receive(std::uint8_t* buffer, std::size_t capacity, Datagram& out,
