@@ -13,3 +13,10 @@ target_compile_options(trep_robot_emulator_lib PRIVATE -UNDEBUG)
 add_executable(trep_robot_emulator src/emulator_main.cpp)
 target_compile_options(trep_robot_emulator PRIVATE -UNDEBUG)
 target_link_libraries(trep_robot_emulator PRIVATE trep_robot_emulator_lib trep_dds CLI11::CLI11)
+
+# The bridge: the robot behind the plant seam (components/plant), DDS on one side, the protocol on the other.
+add_library(trep_hw_bridge_lib STATIC src/bridge_backend.cpp)
+target_link_libraries(trep_hw_bridge_lib PUBLIC trep_hw_protocol trep_plant PRIVATE fmt::fmt spdlog::spdlog)
+
+add_executable(trep_hw_bridge src/bridge_main.cpp)
+target_link_libraries(trep_hw_bridge PRIVATE trep_hw_bridge_lib trep_plant_node)

@@ -86,6 +86,7 @@ struct ControllerNode::Impl {
     diagnostics.tau(convert::to_array(out.tau));
     diagnostics.dq_ref(convert::to_array(out.dq_ref));
     diagnostics.tau_applied(msg.tau_applied());
+    diagnostics.plant_safe_stop(msg.safe_stop());
     diagnostics.det_jjt(d.det_jjt);
     diagnostics.det_jvs(d.det_jvs);
     diagnostics.null_space_dir(convert::to_array(d.null_space_dir));

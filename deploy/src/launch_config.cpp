@@ -16,7 +16,8 @@ std::string resolve(const std::string& path, const std::string& root) {
 
 namespace {
 // The hardware bridge joins this table when it lands.
-const PlantProcess kPlants[] = {{"sim", "plant_sim", "plant_sim/trep_plant_sim"}};
+const PlantProcess kPlants[] = {{"sim", "plant_sim", "plant_sim/trep_plant_sim", false},
+                                {"hw", "hw_bridge", "hw_bridge/trep_hw_bridge", true}};
 }  // namespace
 
 const PlantProcess& plant_process(const std::string& key) {
@@ -33,7 +34,7 @@ std::string plant_keys() {
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"model", "qos", "domain_id", "clock", "plant", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"model", "qos", "domain_id", "clock", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -46,6 +47,19 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     plant_process(c.plant);
   } catch (const std::invalid_argument& e) {
     doc["plant"].fail(e.what());
+  }
+  c.hw.device_file = resolve("hw_bridge/device.yaml", root);
+  c.hw.emulator_config = resolve("hw_bridge/emulator.yaml", root);
+  if (doc.has("hw")) {
+    const config::Node h = doc["hw"];
+    h.expect_only({"device", "emulator", "emulator_config", "emulator_initial_q_deg", "paced_timeout_s", "robot", "bind"});
+    if (h.has("device")) c.hw.device_file = resolve(h["device"].as_string(), root);
+    c.hw.emulator = h.get_bool("emulator", true);
+    if (h.has("emulator_config")) c.hw.emulator_config = resolve(h["emulator_config"].as_string(), root);
+    if (h.has("emulator_initial_q_deg")) c.hw.emulator_initial_q_deg = h["emulator_initial_q_deg"].as_doubles(3);
+    if (h.has("paced_timeout_s")) c.hw.paced_timeout_s = h["paced_timeout_s"].as_positive();
+    c.hw.robot = h.get_string("robot", "");
+    c.hw.bind = h.get_string("bind", "");
   }
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);
   if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive();
@@ -77,9 +91,11 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
   if (!runs.is_sequence() || runs.size() == 0) runs.fail("expected a non-empty list of runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const config::Node r = runs.at(i);
-    r.expect_only({"law", "name", "friction", "friction_scale"});
+    r.expect_only({"law", "name", "clock", "friction", "friction_scale", "allow_safe_stop"});
     RunSpec spec;
     spec.law = r["law"].as_string();
+    if (r.has("clock")) spec.clock = r["clock"].as_choice({"lockstep", "realtime"});
+    spec.allow_safe_stop = r.get_bool("allow_safe_stop", false);
     spec.name = r.get_string("name", spec.law);
     spec.friction = r.get_string("friction", "");
     if (r.has("friction_scale")) spec.friction_scale = r["friction_scale"].as_positive();

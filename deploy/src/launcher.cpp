@@ -23,6 +23,7 @@
 #include "trep/controller/friction_model.hpp"
 #include "trep/logger/log_tools.hpp"
 #include "trep/model/model.hpp"
+#include "trep/plant/plant_node.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
 namespace trep::deploy {
@@ -30,6 +31,9 @@ namespace {
 
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+
+// The emulated robot's UDP port is this + 4 * domain, the bridge's one more (below the ephemeral range).
+constexpr int kEmulatorPortBase = 31000;
 
 class RunInterrupted : public std::runtime_error {
  public:
@@ -120,23 +124,27 @@ class Graph {
     spdlog::debug("starting {}: {}", name, fmt::join(argv, " "));
     children_.push_back(std::make_unique<ChildProcess>(name, argv, env));
   }
-  // Throws naming the first process that ended, unless it is `allowed_to_finish` with exit 0.
-  bool check(const std::string& allowed_to_finish = "") {
+  // Throws naming the first process that ended, unless it is `allowed_to_finish` with exit 0 (or
+  // with exit 3, its safe stop, when `safe_stop_ok`).
+  bool check(const std::string& allowed_to_finish = "", bool safe_stop_ok = false) {
     for (auto& child : children_) {
       if (const auto status = child->poll()) {
-        if (child->name() == allowed_to_finish && *status == 0) return true;
+        if (child->name() == allowed_to_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
         throw std::runtime_error(
             fmt::format("process '{}' ended unexpectedly ({})", child->name(), ChildProcess::describe(*status)));
       }
     }
     return false;
   }
-  // Stops the rest in reverse start order; returns the names of those that did not exit cleanly.
-  std::vector<std::string> stop_all() {
+  // Stops the rest in reverse start order; returns the names of those that did not exit cleanly
+  // (`safe_stopped` may have ended in its safe stop).
+  std::vector<std::string> stop_all(const std::string& safe_stopped = "") {
     std::vector<std::string> unclean;
     for (auto it = children_.rbegin(); it != children_.rend(); ++it) {
       const int status = (*it)->stop(3000ms);
-      if (status != 0 && status != 128 + SIGTERM) unclean.push_back((*it)->name() + " (" + ChildProcess::describe(status) + ")");
+      const bool safe_stop = (*it)->name() == safe_stopped && status == plant::kExitSafeStop;
+      if (status != 0 && status != 128 + SIGTERM && !safe_stop)
+        unclean.push_back((*it)->name() + " (" + ChildProcess::describe(status) + ")");
     }
     children_.clear();
     return unclean;
@@ -203,17 +211,39 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
 
   // The controller, the trajectory (its first sample) and the logger read the state.
   const int state_readers = 2 + logger_readers;
+  const std::string clock = run.clock.empty() ? config.clock : run.clock;
   const PlantProcess& plant = plant_process(config.plant);
-  graph.start(plant.name,
-              command(plant.executable, {"--clock", config.clock, "--expect-readers", std::to_string(state_readers),
-                                         "--start-timeout", fmt::format("{}", config.start_timeout_s)}),
-              env);
+  std::vector<std::string> plant_args = {"--clock", clock, "--expect-readers", std::to_string(state_readers),
+                                         "--start-timeout", fmt::format("{}", config.start_timeout_s)};
+  if (plant.hardware) {
+    const HwConfig& hw = config.hw;
+    std::string robot = hw.robot, bind = hw.bind;
+    if (hw.emulator) {
+      // Ports from the domain: graphs on different domains (parallel tests) never share them.
+      const int robot_port = kEmulatorPortBase + 4 * config.domain_id;
+      robot = fmt::format("127.0.0.1:{}", robot_port);
+      bind = fmt::format("127.0.0.1:{}", robot_port + 1);
+      std::vector<std::string> emulator = {config.bin_dir + "/hw_bridge/trep_robot_emulator", "--model", config.model_file,
+                                           "--device", hw.device_file, "--config", hw.emulator_config,
+                                           "--bridge", bind, "--port", std::to_string(robot_port), "--log",
+                                           (std::filesystem::path(config.output_dir) / (run.name + "_emulator.csv")).string()};
+      if (clock == "lockstep") emulator.insert(emulator.end(), {"--paced", "--paced-timeout", fmt::format("{}", hw.paced_timeout_s)});
+      if (!hw.emulator_initial_q_deg.empty())
+        emulator.insert(emulator.end(), {"--initial-q-deg", fmt::format("{:.17g},{:.17g},{:.17g}", hw.emulator_initial_q_deg[0],
+                                                                        hw.emulator_initial_q_deg[1], hw.emulator_initial_q_deg[2])});
+      graph.start("robot_emulator", emulator, env);
+    }
+    plant_args.insert(plant_args.end(), {"--device", hw.device_file, "--connect-timeout", fmt::format("{}", config.start_timeout_s)});
+    if (!robot.empty()) plant_args.insert(plant_args.end(), {"--robot", robot});
+    if (!bind.empty()) plant_args.insert(plant_args.end(), {"--bind", bind});
+  }
+  graph.start(plant.name, command(plant.executable, plant_args), env);
   const auto t0 = Clock::now();
-  supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check(plant.name); });
+  supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check(plant.name, run.allow_safe_stop); });
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(); });
-  const std::vector<std::string> unclean = graph.stop_all();
+  const std::vector<std::string> unclean = graph.stop_all(run.allow_safe_stop ? plant.name : "");
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
   const std::vector<RunSample> samples = monitor.samples();
   spdlog::info("{}: {} periods in {:.2f} s wall", run.name, samples.size(), wall_s);
@@ -240,6 +270,7 @@ void print_summary(const std::string& law, const RunMetrics& m) {
       law.c_str(), m.max_abs_base_x_m * 1e3, m.hold_rms_base_x_m * 1e3, m.hold_max_abs_base_x_m * 1e3,
       m.max_tip_error_m * 1e3, m.final_tip_error_m * 1e3, m.min_det_jjt, m.t_min_det_jjt_s, m.max_abs_tau_nm[0],
       m.max_abs_tau_nm[1], m.max_abs_tau_nm[2]);
+  if (m.safe_stop_t_s) std::printf("%-14s the plant held its safe stop from t = %.3f s\n", law.c_str(), *m.safe_stop_t_s);
   std::fflush(stdout);
 }
 
@@ -252,7 +283,8 @@ int launch(const LaunchConfig& config) {
   std::vector<logger::RunLog> logs;
   const std::string identified_file = (std::filesystem::path(config.output_dir) / "friction.yaml").string();
   for (const RunSpec& run : config.runs) {
-    spdlog::info("run '{}' ({}): domain {}, clock {}", run.name, run.law, config.domain_id, config.clock);
+    spdlog::info("run '{}' ({}): domain {}, clock {}, plant {}", run.name, run.law, config.domain_id,
+                 run.clock.empty() ? config.clock : run.clock, config.plant);
     try {
       const std::string friction = friction_file_for(run, identified_file, config.output_dir);
       const RunResult r = run_once(config, model, run, friction);

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   trep::Shutdown::install();
   CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
-  std::string bin_dir, output_dir, law, clock, plant, log_level;
+  std::string bin_dir, output_dir, law, clock, plant, device, log_level;
   int domain = -1;
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   app.add_option("--law", law, "run only this law (overrides runs)");
   app.add_option("--clock", clock, "lockstep or realtime (overrides clock)");
   app.add_option("--plant", plant, "the plant process: " + trep::deploy::plant_keys() + " (overrides plant)");
+  app.add_option("--device", device, "hw: emulator (start trep_robot_emulator too) or robot (overrides hw.emulator)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")->check(CLI::PositiveNumber);
   app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
   bool no_logger = false, no_plots = false;
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
       if (clock != "lockstep" && clock != "realtime")
         throw std::invalid_argument("--clock: expected lockstep or realtime, got '" + clock + "'");
       config.clock = clock;
+      for (trep::deploy::RunSpec& run : config.runs) run.clock.clear();  // one clock for every run
     }
     if (!plant.empty()) {
       try {
@@ -58,6 +60,11 @@ int main(int argc, char** argv) {
         throw std::invalid_argument(std::string("--plant: ") + e.what());
       }
       config.plant = plant;
+    }
+    if (!device.empty()) {
+      if (device != "emulator" && device != "robot")
+        throw std::invalid_argument("--device: expected emulator or robot, got '" + device + "'");
+      config.hw.emulator = device == "emulator";
     }
     if (radius > 0) config.radius_m = radius;
     if (no_logger) {

@@ -26,6 +26,7 @@ RunMetrics compute_metrics(const std::vector<RunSample>& samples, double motion_
       ++hold_count;
       m.hold_max_abs_base_x_m = std::max(m.hold_max_abs_base_x_m, abs_x);
     }
+    if (s.safe_stop && !m.safe_stop_t_s) m.safe_stop_t_s = s.t_s;
     if (s.det_jjt < m.min_det_jjt) {
       m.min_det_jjt = s.det_jjt;
       m.t_min_det_jjt_s = s.t_s;
@@ -54,6 +55,7 @@ std::string metrics_json(const std::vector<std::pair<std::string, RunMetrics>>& 
                  {"max_abs_tau_nm", m.max_abs_tau_nm},
                  {"max_abs_qdd_rad_s2", m.max_abs_qdd_rad_s2},
                  {"samples", m.samples}};
+    if (m.safe_stop_t_s) root[law]["safe_stop_t_s"] = *m.safe_stop_t_s;  // only for a run the plant stopped
   }
   return root.dump(2) + "\n";
 }

@@ -14,6 +14,9 @@
 namespace trep::hw_bridge {
 namespace {
 
+// Paced: an unanswered sensor packet goes out again this often (the bridge may not listen yet).
+constexpr std::int64_t kPacedResendNs = 50'000'000;
+
 using Clock = std::chrono::steady_clock;
 
 std::int64_t now_ns() {
@@ -141,6 +144,11 @@ struct RobotEmulator::Impl {
     p.rejected_commands = static_cast<std::uint32_t>(commands.counters().rejected());
     encode(p, tx);
     answers.sent(seq, robot_time_ns);
+    transmit();
+  }
+
+  // The encoded sensor packet in `tx` onto the link: lost, delayed or sent now.
+  void transmit() noexcept {
     if (loss_probability_positive() && loss(loss_rng)) {
       ++stats.sensor_lost;
     } else if (delay_ns == 0) {
@@ -235,6 +243,7 @@ struct RobotEmulator::Impl {
 
   void wait_for_answer(std::uint64_t seq) {
     const std::int64_t deadline = now_ns() + std::llround(config.paced_timeout_s * 1e9);
+    std::int64_t resend_at = now_ns() + kPacedResendNs;
     for (;;) {
       service_io();
       if (answered_seq >= seq || Shutdown::requested()) return;
@@ -242,7 +251,13 @@ struct RobotEmulator::Impl {
         ++stats.paced_timeouts;
         return;
       }
-      wait_io(deadline);
+      // The same packet again (a bridge that was not listening yet gets it; a duplicate is a replay it drops).
+      if (now_ns() >= resend_at) {
+        transmit();
+        ++stats.paced_resends;
+        resend_at = now_ns() + kPacedResendNs;
+      }
+      wait_io(std::min(deadline, resend_at));
     }
   }
 
@@ -253,10 +268,10 @@ struct RobotEmulator::Impl {
     return fmt::format(
         "mode={} periods={} wall_s={:.3f} sensor_sent={} sensor_lost={} send_errors={} command_received={} "
         "command_lost={} "
-        "delay_overflow={} paced_timeouts={} watchdog_trips={} estop_presses={} late_ticks={} "
+        "delay_overflow={} paced_timeouts={} paced_resends={} watchdog_trips={} estop_presses={} late_ticks={} "
         "step_us_median={:.0f} step_us_p99={:.0f} step_us_max={:.0f} tick_late_us_p99={:.0f} commands: {}",
         options.paced ? "paced" : "realtime", s.periods, wall_s, s.sensor_sent, s.sensor_lost, s.send_errors,
-        s.command_received, s.command_lost, s.delay_overflow, s.paced_timeouts, s.watchdog_trips, s.estop_presses, s.late_ticks,
+        s.command_received, s.command_lost, s.delay_overflow, s.paced_timeouts, s.paced_resends, s.watchdog_trips, s.estop_presses, s.late_ticks,
         step_time.percentile_us(0.5), step_time.percentile_us(0.99), step_time.max_us(), lateness.percentile_us(0.99),
         s.commands.to_string());
   }

@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   std::string device_file = trep::source_path("hw_bridge/device.yaml");
   std::string bridge, log_file;
   int port = -1;
-  double duration_s = 0, estop_at_s = 0, delay_us = 0, loss = 0;
+  double duration_s = 0, estop_at_s = 0, delay_us = 0, loss = 0, paced_timeout_s = 0;
   long seed = 0;
   std::vector<double> initial_q_deg;
   bool paced = false;
@@ -31,6 +31,9 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", common.log_level, "trace, debug, info, warn, error (default: $TREP_LOG_LEVEL or info)")
       ->check(CLI::IsMember(trep::kLogLevels));
   app.add_flag("--paced", paced, "step only on commands: send sensor k, wait for its answer, step (deterministic)");
+  app.add_option("--paced-timeout", paced_timeout_s,
+                 "--paced: seconds a period waits for its answer before it counts as missed (default: the config's)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--duration", duration_s, "robot time to run [s] (default 0: until stopped)")->check(CLI::NonNegativeNumber);
   app.add_option("--bridge", bridge, "HOST:PORT the sensor packets go to (default: the device file's transport.bridge)");
   app.add_option("--port", port, "own UDP port on 127.0.0.1, 0 = ephemeral (default: the device file's transport.robot)")
@@ -61,6 +64,10 @@ int main(int argc, char** argv) {
     if (app.count("--seed")) config.seed = static_cast<std::uint64_t>(seed);
     if (app.count("--delay-us")) config.delay_s = delay_us * 1e-6;
     if (app.count("--loss")) config.loss_probability = loss;
+    if (app.count("--paced-timeout")) {
+      if (!std::isfinite(paced_timeout_s)) throw std::runtime_error("--paced-timeout: expected a finite number");
+      config.paced_timeout_s = paced_timeout_s;
+    }
 
     hw::EmulatorOptions options;
     options.paced = paced;

@@ -140,29 +140,6 @@ std::optional<std::int64_t> DelayLine::next_release_ns() const noexcept {
   return ring_[head_].release_ns;
 }
 
-DurationHistogram::DurationHistogram(std::chrono::microseconds bound)
-    : bins_(static_cast<std::size_t>(std::max<std::int64_t>(bound.count(), 1)) + 1, 0) {}
-
-void DurationHistogram::add(std::chrono::nanoseconds d) noexcept {
-  const double ns = static_cast<double>(std::max<std::int64_t>(d.count(), 0));
-  const std::size_t bin = std::min(static_cast<std::size_t>(ns / 1000.0), bins_.size() - 1);
-  ++bins_[bin];
-  ++count_;
-  sum_ns_ += ns;
-  max_ns_ = std::max(max_ns_, ns);
-}
-
-double DurationHistogram::percentile_us(double p) const {
-  if (count_ == 0) return 0.0;
-  const auto rank = static_cast<std::uint64_t>(std::ceil(std::clamp(p, 0.0, 1.0) * count_));
-  std::uint64_t seen = 0;
-  for (std::size_t i = 0; i < bins_.size(); ++i) {
-    seen += bins_[i];
-    if (seen >= std::max<std::uint64_t>(rank, 1)) return std::min<double>(i + 1, max_us());
-  }
-  return max_us();
-}
-
 const char* AppliedLog::header() {
   return "seq,robot_time_ns,command_seq,answers_seq,enable_bits,estop,watchdog_tripped,armed,status,"
          "dq_ref0,dq_ref1,dq_ref2,q0,q1,q2,dq0,dq1,dq2,base_x_m,tau0,tau1,tau2\n";

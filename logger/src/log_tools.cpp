@@ -50,6 +50,7 @@ deploy::RunSample run_sample(const ControllerDiagnostics& d) {
   r.det_jjt = d.det_jjt();
   r.tau_nm = d.tau_applied();  // what the actuators delivered (the servo's torque in velocity mode)
   r.qdd_rad_s2 = d.ddq();  // the plant's, whatever the law's mode
+  r.safe_stop = d.plant_safe_stop();
   return r;
 }
 

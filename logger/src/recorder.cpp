@@ -108,7 +108,9 @@ std::vector<TopicSpec> default_topics() {
           {dds::kCommandTopic, "trep::JointCommand", dds::kStreamReaderProfile},
           {dds::kDiagnosticsTopic, "trep::ControllerDiagnostics", dds::kStreamReaderProfile},
           {dds::kTrajectoryTopic, "trep::TrajectoryPlan", dds::kLatchedReaderProfile},
-          {dds::kBaseEstimateTopic, "trep::BaseEstimate", dds::kStreamReaderProfile}};
+          {dds::kBaseEstimateTopic, "trep::BaseEstimate", dds::kStreamReaderProfile},
+          {dds::kBridgeStatusTopic, "trep::BridgeStatus", dds::kLatchedReaderProfile},
+          {dds::kBridgeEstopTopic, "trep::EStop", dds::kLatchedReaderProfile}};
 }
 
 void validate_topics(const std::vector<TopicSpec>& topics) {

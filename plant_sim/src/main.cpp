@@ -15,7 +15,6 @@ int main(int argc, char** argv) {
   trep::CommonOptions common;
   trep::add_common_options(app, common);
   trep::plant::PlantNodeOptions options;
-  options.participant_name = "trep_plant_sim";
   trep::plant::DriverOptions& driver = options.driver;
   trep::plant_sim::PlantOptions sim;
   std::string clock = "lockstep";
@@ -56,6 +55,7 @@ int main(int argc, char** argv) {
     trep::model::RobotState initial = model.initial_state;
     if (app.count("--base-x0")) initial.base_x_m = base_x0;
     trep::plant_sim::SimBackend backend(model.params, sim, initial, model.control_period_s);
-    return trep::plant::run_plant_node(backend, model.params, options, common.dds());
+    trep::dds::Participant participant("trep_plant_sim", common.dds());
+    return trep::plant::run_plant_node(backend, model.params, options, participant);
   });
 }

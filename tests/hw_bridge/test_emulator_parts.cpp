@@ -176,17 +176,6 @@ TEST(DelayLine, ReleasesInOrderAtTheirTimeAndRefusesWhenFull) {
   ASSERT_TRUE(line.push(0, big.data(), big.size(), Endpoint{}));  // kept at full length for rejection
 }
 
-TEST(DurationHistogram, MedianAndP99) {
-  DurationHistogram h(std::chrono::microseconds(1000));
-  for (int i = 1; i <= 100; ++i) h.add(std::chrono::microseconds(i));
-  EXPECT_DOUBLE_EQ(h.percentile_us(0.5), 51);   // upper edge of the 50 us bin
-  EXPECT_DOUBLE_EQ(h.percentile_us(0.99), 100);
-  EXPECT_DOUBLE_EQ(h.max_us(), 100);
-  h.add(std::chrono::seconds(1));  // beyond the bound: the last bin, the max is exact
-  EXPECT_DOUBLE_EQ(h.max_us(), 1e6);
-  EXPECT_EQ(h.count(), 101u);
-}
-
 TEST(AppliedLog, WritesEveryLineWithItsHeader) {
   ts::TempDir dir;
   {

@@ -42,7 +42,7 @@ TEST(ScenarioGraph, RealtimeClockRunsOnTheWallClock) {
 }
 
 namespace {
-constexpr int kDomainWatchdog = 74;
+constexpr int kDomainWatchdog = 81;
 constexpr int kWatchdogPeriods = 10;
 }  // namespace
 

@@ -40,8 +40,9 @@ ProgramResult run_program(const std::vector<std::string>& argv, const ChildProce
 }
 
 std::vector<std::string> launcher_argv(const std::string& out_dir, int domain,
-                                       const std::vector<std::string>& extra_flags) {
-  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config", source("deploy/scenario.yaml"),
+                                       const std::vector<std::string>& extra_flags, const std::string& config) {
+  std::vector<std::string> argv = {binary("deploy/trep_launch"), "--config",
+                                   config.empty() ? source("deploy/scenario.yaml") : config,
                                    "--bin-dir", TREP_BINARY_DIR, "--out", out_dir,
                                    "--domain", std::to_string(domain)};
   argv.insert(argv.end(), extra_flags.begin(), extra_flags.end());
@@ -68,8 +69,8 @@ ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags
   return run;
 }
 
-BackgroundLaunch::BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags)
-    : launcher("trep_launch", launcher_argv(out.path(), domain, extra_flags), {}, out.file("out"), out.file("err")) {}
+BackgroundLaunch::BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags, const std::string& config)
+    : launcher("trep_launch", launcher_argv(out.path(), domain, extra_flags, config), {}, out.file("out"), out.file("err")) {}
 
 namespace {
 std::vector<std::string> split(const std::string& line, char sep) {

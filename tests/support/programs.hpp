@@ -29,9 +29,10 @@ void write_file(const std::string& path, const std::string& text);
 ProgramResult run_program(const std::vector<std::string>& argv, const ChildProcess::Env& env = {},
                           std::chrono::seconds timeout = std::chrono::seconds(120));
 
-// The launcher with the repo's scenario config, the build's programs, `out_dir` and `domain`.
+// The launcher with a deploy config (default: the repo's scenario), the build's programs, `out_dir` and `domain`.
 std::vector<std::string> launcher_argv(const std::string& out_dir, int domain,
-                                       const std::vector<std::string>& extra_flags = {});
+                                       const std::vector<std::string>& extra_flags = {},
+                                       const std::string& config = "");
 
 // The first process on `domain` named `name` (its comm), waiting up to 20 s; 0 if none appeared.
 pid_t wait_for_process(int domain, const std::string& name);
@@ -46,7 +47,7 @@ ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags
 // A launcher with the repo's scenario config running in the background, for tests that stop or
 // kill something mid-run; its stdout and stderr go to files in `out`.
 struct BackgroundLaunch {
-  BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags);
+  BackgroundLaunch(int domain, const std::vector<std::string>& extra_flags, const std::string& config = "");
   std::string err() const { return read_file(out.file("err")); }
   TempDir out;
   ChildProcess launcher;

@@ -15,7 +15,7 @@ const char* to_string(StopReason reason) {
   switch (reason) {
     case StopReason::None: return "none";
     case StopReason::Watchdog: return "watchdog";
-    case StopReason::UnsupportedMode: return "unsupported command mode";
+    case StopReason::UnsupportedMode: return "a command in a mode this plant cannot take";
     case StopReason::Requested: return "stop requested";
   }
   return "?";
@@ -75,6 +75,7 @@ const Command& CommandGate::decide(const Command* fresh, const model::RobotState
   }
   // Before any usable command there is nothing to hold but the safe command.
   applied_ = (stopped() || !have_fresh_) ? safe_command(held_.mode, params_, state) : held_;
+  applied_.stop = stop_;
   return applied_;
 }
 

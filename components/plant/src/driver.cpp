@@ -140,7 +140,7 @@ void PeriodicDriver::publish() {
 }
 
 bool PeriodicDriver::step(const Command* fresh) {
-  if (stop_requested_.load()) gate_.request_stop();
+  if (stop_requested_.load() || sample_.stop_requested) gate_.request_stop();
   const Command& command = gate_.decide(fresh, sample_.state);
   safe_stop_last_ = gate_.stopped();
   if (safe_stop_last_ && report_.stop == StopReason::None) {

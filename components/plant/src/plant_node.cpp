@@ -65,13 +65,10 @@ class Activation {
 }  // namespace
 
 int run_plant_node(Backend& backend, const model::ModelParams& params, const PlantNodeOptions& options,
-                   const dds::DdsOptions& dds_options) {
+                   dds::Participant& participant) {
   if (backend.configure() != Status::Ok) throw std::runtime_error("cannot configure the plant: " + backend.last_error());
-  if (backend.activate() != Status::Ok) throw std::runtime_error("cannot activate the plant: " + backend.last_error());
-  Activation activation(backend);
   const bool lockstep = options.driver.clock == ClockMode::Lockstep;
 
-  dds::Participant participant(options.participant_name, dds_options);
   StateWriter state_writer(participant, dds::kPlantStateTopic, dds::kStreamWriterProfile);
   DdsStateSink sink(state_writer, options.source);
   PeriodicDriver driver(backend, params, options.driver, sink);
@@ -111,6 +108,12 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s",
                                          state_writer.matched(), options.expect_state_readers, dds::kPlantStateTopic,
                                          command_reader.matched(), dds::kCommandTopic, options.start_timeout_s));
+  if (backend.activate() != Status::Ok) throw std::runtime_error("cannot activate the plant: " + backend.last_error());
+  Activation activation(backend);
+  if (Shutdown::requested()) {
+    spdlog::info("interrupted while activating the plant");
+    return 0;
+  }
   spdlog::info("graph matched: running {} at {} s per period{}", lockstep ? "lockstep" : "in real time",
                options.driver.period_s,
                options.driver.duration_s > 0 ? fmt::format(" for {} s", options.driver.duration_s)
@@ -135,7 +138,12 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     return kExitSafeStop;
   }
   if (report.stop != StopReason::None) {
-    spdlog::error("the run ended in a safe stop ({}) from period {}", to_string(report.stop), report.stop_seq);
+    const Capabilities caps = backend.capabilities();
+    const std::string why = report.stop == StopReason::UnsupportedMode
+                                ? fmt::format("{}: this plant takes {} commands only", to_string(report.stop),
+                                              caps.torque ? "torque" : "joint rate")
+                                : to_string(report.stop);
+    spdlog::error("the run ended in a safe stop ({}) from period {}", why, report.stop_seq);
     return kExitSafeStop;
   }
   return 0;

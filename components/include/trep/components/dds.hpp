@@ -26,6 +26,8 @@ inline constexpr const char* kCommandTopic = "trep/controller/command";
 inline constexpr const char* kDiagnosticsTopic = "trep/controller/diagnostics";
 inline constexpr const char* kTrajectoryTopic = "trep/trajectory";
 inline constexpr const char* kBaseEstimateTopic = "trep/controller/base_estimate";
+inline constexpr const char* kBridgeStatusTopic = "trep/bridge/status";
+inline constexpr const char* kBridgeEstopTopic = "trep/bridge/estop";
 
 // QoS profile names in deploy/qos.xml.
 inline constexpr const char* kStreamWriterProfile = "stream_writer";

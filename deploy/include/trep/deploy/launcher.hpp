@@ -13,9 +13,21 @@ namespace trep::deploy {
 
 struct RunSpec {
   std::string law;
+  std::string clock;           // "" the config's; lockstep or realtime for this run
   std::string name;            // key in metrics.json and the log's file name (default: the law)
   std::string friction;        // pivs_sr's friction model: "" none (DLS fallback), "identified", or a YAML file
   double friction_scale = 1.0; // the model's coefficients scaled (robustness runs)
+  bool allow_safe_stop = false; // a plant that ends this run in its safe stop (exit 3) is a result, not a failure
+};
+
+// The hardware path (plant: hw): the bridge, and the emulated robot in place of TREP-R.
+struct HwConfig {
+  std::string device_file;            // the bridge's (and the emulator's) device YAML
+  bool emulator = true;               // start trep_robot_emulator (the launcher's --device emulator)
+  std::string emulator_config;        // its YAML (noise, offsets, delay, loss)
+  std::vector<double> emulator_initial_q_deg;  // empty: the model's initial posture
+  double paced_timeout_s = 5;         // lockstep: the paced emulator waits this long for each answer
+  std::string robot, bind;            // without the emulator: endpoints ("" the device file's)
 };
 
 struct LaunchConfig {
@@ -24,6 +36,7 @@ struct LaunchConfig {
   int domain_id = 0;
   std::string clock = "lockstep";
   std::string plant = "sim";         // a PlantProcess key
+  HwConfig hw;
   std::string output_dir;
   double start_timeout_s = 30;
   double run_timeout_s = 600;
@@ -43,6 +56,7 @@ struct PlantProcess {
   const char* key;         // deploy config value
   const char* name;        // process name in the launcher's messages
   const char* executable;  // under the build tree
+  bool hardware;           // the bridge: device flags, and the emulator if configured
 };
 // Throws std::invalid_argument naming the known keys.
 const PlantProcess& plant_process(const std::string& key);

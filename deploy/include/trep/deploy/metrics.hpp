@@ -2,6 +2,7 @@
 // The per-law summary of a scenario run (shared/docs/interfaces.md, metrics.json), computed from
 // the recorded samples. Pure: the same samples always give bit-identical numbers.
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@ struct RunSample {
   double det_jjt = 0;
   std::array<double, 3> tau_nm{};
   std::array<double, 3> qdd_rad_s2{};
+  bool safe_stop = false;   // the plant held its safe stop over the previous period
 };
 
 struct RunMetrics {
@@ -27,6 +29,7 @@ struct RunMetrics {
   std::array<double, 3> max_abs_tau_nm{};
   std::array<double, 3> max_abs_qdd_rad_s2{};
   std::size_t samples = 0;
+  std::optional<double> safe_stop_t_s;  // the first sample in the plant's safe stop, if any
 };
 
 // Throws std::invalid_argument if there are no samples or none in the hold window.

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "trep/components/duration_histogram.hpp"
 #include "trep/hw_bridge/device_config.hpp"
 #include "trep/hw_bridge/protocol.hpp"
 #include "trep/hw_bridge/udp_link.hpp"
@@ -22,6 +23,8 @@ class Node;
 }
 
 namespace trep::hw_bridge {
+
+using trep::DurationHistogram;
 
 // hw_bridge/emulator.yaml: what only the emulated robot knows (noise, true offsets, transport).
 struct EmulatorConfig {
@@ -104,22 +107,6 @@ class DelayLine {
   std::size_t head_ = 0, count_ = 0;
 };
 
-// Durations in 1 us bins up to a bound (longer ones in the last bin), for median / p99 / max.
-// Allocates once, at construction.
-class DurationHistogram {
- public:
-  explicit DurationHistogram(std::chrono::microseconds bound = std::chrono::microseconds(50000));
-  void add(std::chrono::nanoseconds d) noexcept;
-  std::uint64_t count() const { return count_; }
-  double percentile_us(double p) const;  // p in [0, 1]; upper edge of the bin
-  double max_us() const { return max_ns_ * 1e-3; }
-  double mean_us() const { return count_ ? sum_ns_ * 1e-3 / count_ : 0.0; }
-
- private:
-  std::vector<std::uint64_t> bins_;
-  std::uint64_t count_ = 0;
-  double sum_ns_ = 0, max_ns_ = 0;
-};
 
 // One CSV line per period (header in PROTOCOL.md "Emulator log"), buffered and written out every
 // `flush_lines` periods and at close, so the loop never waits on the disk for long.
@@ -178,7 +165,8 @@ struct EmulatorOptions {
 struct EmulatorStats {
   std::uint64_t periods = 0, sensor_sent = 0, sensor_lost = 0, send_errors = 0;
   std::uint64_t command_received = 0, command_lost = 0;  // datagrams read; of them lost by the emulation
-  std::uint64_t delay_overflow = 0, paced_timeouts = 0, watchdog_trips = 0, estop_presses = 0, late_ticks = 0;
+  std::uint64_t delay_overflow = 0, paced_timeouts = 0, paced_resends = 0, watchdog_trips = 0, estop_presses = 0,
+                late_ticks = 0;
   PacketCounters commands;
 };
 

@@ -16,11 +16,17 @@ using model::Vec3;
 enum class Status { Ok, Timeout, Error };
 const char* to_string(Status status);
 
+// Why the driver holds the safe command: its watchdog, a command the plant cannot take, or a stop
+// requested (by the plant itself, an e-stop, a limit).
+enum class StopReason { None, Watchdog, UnsupportedMode, Requested };
+const char* to_string(StopReason reason);
+
 // The command held over one control period.
 struct Command {
   CommandMode mode = CommandMode::Torque;
   Vec3 tau_nm = Vec3::Zero();        // torque mode
   Vec3 dq_ref_rad_s = Vec3::Zero();  // velocity mode: the drives' rate servo tracks it
+  StopReason stop = StopReason::None;  // not None: this is the safe command of a latched stop, and why
 };
 
 // The plant at a period boundary t_k: what trep/plant/state carries.
@@ -31,6 +37,7 @@ struct Sample {
   Vec3 ddq_rad_s2 = Vec3::Zero();        // at t_k^-, under the previous command
   Vec3 tau_applied_nm = Vec3::Zero();    // over the previous period, after limits
   bool torque_limited = false;
+  bool stop_requested = false;           // the plant itself needs the safe stop (a limit, an e-stop); latches
 };
 
 struct Capabilities {

@@ -11,8 +11,6 @@
 
 namespace trep::plant {
 
-enum class StopReason { None, Watchdog, UnsupportedMode, Requested };
-const char* to_string(StopReason reason);
 
 struct GateCounters {
   std::uint64_t late = 0;               // periods without a usable fresh command (previous one held)

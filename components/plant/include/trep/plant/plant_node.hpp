@@ -12,19 +12,19 @@ namespace trep::plant {
 enum class Source { Simulated, Hardware };
 
 struct PlantNodeOptions {
-  std::string participant_name;   // e.g. trep_plant_sim
   Source source = Source::Simulated;
   DriverOptions driver;
   int expect_state_readers = 1;   // matched before the first state goes out
   double start_timeout_s = 30;
 };
 
-// Configures and activates the backend, waits for the graph (bounded, Ctrl-C honoured), runs the
-// driver, deactivates the backend whatever happened, and prints the run's summary. Returns 0 for
-// a completed or interrupted run, 3 for a run that ended in a fault or a safe stop (said on
-// stderr); throws std::runtime_error for start-up failures.
+// Configures the backend, waits for the graph (bounded, Ctrl-C honoured), activates the backend
+// (a robot homes then), runs the driver, deactivates the backend whatever happened, and prints the
+// run's summary. The caller owns the participant, so a plant can add topics of its own (the
+// bridge's status and e-stop). Returns 0 for a completed or interrupted run, 3 for a run that
+// ended in a fault or a safe stop (said on stderr); throws std::runtime_error for start-up failures.
 int run_plant_node(Backend& backend, const model::ModelParams& params, const PlantNodeOptions& options,
-                   const dds::DdsOptions& dds);
+                   dds::Participant& participant);
 
 // Exit code of a run that ended in a fault or a safe stop.
 inline constexpr int kExitSafeStop = 3;

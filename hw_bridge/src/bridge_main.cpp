@@ -1,0 +1,174 @@
+// trep_hw_bridge: the robot behind the plant seam (components/plant) over the device protocol
+// (hw_bridge/PROTOCOL.md). Same topics as trep_plant_sim, plus trep/bridge/status and trep/bridge/estop.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <trepPubSubTypes.h>
+
+#include <atomic>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "trep/components/app.hpp"
+#include "trep/components/paths.hpp"
+#include "trep/components/shutdown.hpp"
+#include "trep/hw_bridge/bridge_backend.hpp"
+#include "trep/plant/plant_node.hpp"
+
+namespace {
+
+using trep::hw_bridge::BridgeState;
+using trep::hw_bridge::BridgeStatusSnapshot;
+
+trep::BridgeState to_message(BridgeState s) {
+  switch (s) {
+    case BridgeState::Idle: return trep::BRIDGE_IDLE;
+    case BridgeState::Ready: return trep::BRIDGE_READY;
+    case BridgeState::Running: return trep::BRIDGE_RUNNING;
+    case BridgeState::Fault: return trep::BRIDGE_FAULT;
+    case BridgeState::Estop: return trep::BRIDGE_ESTOP;
+  }
+  return trep::BRIDGE_FAULT;
+}
+
+void fill(const BridgeStatusSnapshot& s, std::uint64_t seq, trep::BridgeStatus& m) {
+  m.seq(seq);
+  m.stamp_s(s.stamp_s);
+  m.state(to_message(s.state));
+  m.reason(s.reason);
+  m.device_paced(s.device_paced);
+  m.estop_latched(s.estop_latched);
+  m.safe_stop(s.safe_stop);
+  m.periods(s.periods);
+  m.period_mean_us(s.period_mean_us);
+  m.jitter_p50_us(s.jitter_p50_us);
+  m.jitter_p99_us(s.jitter_p99_us);
+  m.jitter_max_us(s.jitter_max_us);
+  m.latency_p50_us(s.latency_p50_us);
+  m.latency_p99_us(s.latency_p99_us);
+  m.latency_max_us(s.latency_max_us);
+  m.watchdog_trips(s.watchdog_trips);
+  m.packets_accepted(s.packets_accepted);
+  m.packets_rejected(s.packets_rejected);
+  m.packets_lost(s.packets_lost);
+  m.rejected_by_class(s.rejected_by_class);
+  m.robot_rejected_commands(s.robot_rejected_commands);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  trep::Shutdown::install();
+  CLI::App app{
+      "TREP-R hardware bridge: the robot's I/O computer (hw_bridge/PROTOCOL.md) behind trep/plant/state and "
+      "trep/controller/command (joint rate commands only), with trep/bridge/status and trep/bridge/estop"};
+  trep::CommonOptions common;
+  trep::add_common_options(app, common);
+  std::string device_file = trep::source_path("hw_bridge/device.yaml");
+  std::string clock = "realtime", robot, bind;
+  trep::plant::PlantNodeOptions options;
+  options.source = trep::plant::Source::Hardware;
+  trep::plant::DriverOptions& driver = options.driver;
+  driver.clock = trep::plant::ClockMode::Realtime;
+  driver.initial_mode = trep::model::CommandMode::Velocity;
+  trep::hw_bridge::BridgeOptions bridge;
+  app.add_option("--device", device_file, "device YAML: addresses, scales, limits, tare, homing (default hw_bridge/device.yaml)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--robot", robot, "the robot's UDP endpoint HOST:PORT (overrides transport.robot)");
+  app.add_option("--bind", bind, "the bridge's UDP endpoint HOST:PORT (overrides transport.bridge)");
+  app.add_option("--clock", clock, "realtime (default: the robot's packets pace the loop) or lockstep (a paced robot only)");
+  app.add_option("--duration", driver.duration_s, "run length [s] on the robot's clock (default: until the plan's end)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--expect-readers", options.expect_state_readers,
+                 "state readers that must match before the first state (default 1)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--start-timeout", options.start_timeout_s, "seconds to wait for the graph to match (default 30)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--connect-timeout", bridge.connect_timeout_s,
+                 "seconds to wait for the robot's first sensor packet (default 30)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--command-timeout", driver.command_timeout_s,
+                 "lockstep: seconds to wait for each command before failing (default 10)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--deadline-fraction", driver.deadline_fraction,
+                 "part of the period a command may take after the state went out before it counts as late (default 0.8)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--watchdog-periods", driver.watchdog_periods,
+                 "periods without a fresh command before the safe stop latches (default 10, 0 off)")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--paced-receive-timeout", bridge.paced_receive_timeout_s,
+                 "a paced robot (no clock of its own) is silent after this many seconds (default 5)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--settle", bridge.settle_s, "seconds held at rest after homing, before the run (default 0.5)")
+      ->check(CLI::NonNegativeNumber);
+  CLI11_PARSE(app, argc, argv);
+  return trep::run_main("trep_hw_bridge", common, [&] {
+    for (const auto& [name, value] : {std::pair<const char*, double>{"--duration", driver.duration_s},
+                                      {"--start-timeout", options.start_timeout_s},
+                                      {"--connect-timeout", bridge.connect_timeout_s},
+                                      {"--command-timeout", driver.command_timeout_s},
+                                      {"--deadline-fraction", driver.deadline_fraction},
+                                      {"--paced-receive-timeout", bridge.paced_receive_timeout_s},
+                                      {"--settle", bridge.settle_s}})
+      if (!std::isfinite(value)) throw std::invalid_argument(fmt::format("{}: expected a finite number", name));
+    const trep::model::TrepModel model = trep::model::load_model(common.model_path());
+    driver.clock = trep::plant::parse_clock_mode(clock);
+    driver.period_s = model.control_period_s;
+    bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);
+    try {
+      if (!robot.empty()) bridge.device.robot = trep::hw_bridge::parse_endpoint(robot);
+      if (!bind.empty()) bridge.device.bridge = trep::hw_bridge::parse_endpoint(bind);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("{}: {}", robot.empty() ? "--bind" : "--robot/--bind", e.what()));
+    }
+    bridge.period_s = model.control_period_s;
+    bridge.home_q_rad = model.initial_state.q;
+    trep::hw_bridge::BridgeBackend backend(bridge);
+
+    trep::dds::Participant participant("trep_hw_bridge", common.dds());
+    trep::dds::Writer<trep::BridgeStatus, trep::BridgeStatusPubSubType> status_writer(
+        participant, trep::dds::kBridgeStatusTopic, trep::dds::kLatchedWriterProfile);
+    trep::dds::Reader<trep::EStop, trep::EStopPubSubType> estop_reader(
+        participant, trep::dds::kBridgeEstopTopic, trep::dds::kLatchedReaderProfile,
+        [&](const trep::EStop& m, const auto&) {
+          if (m.stop()) {
+            backend.estop(m.source());
+          } else if (m.reset()) {
+            backend.reset_estop(m.source());
+          }
+        });
+    // trep/bridge/status on every transition and at the loop's statistics rate, off the loop's thread.
+    std::atomic<bool> publishing{true};
+    std::uint64_t status_seq = 0;
+    trep::BridgeStatus status_msg;
+    auto publish_status = [&](const BridgeStatusSnapshot& s) {
+      fill(s, ++status_seq, status_msg);
+      status_writer.write(status_msg);
+    };
+    std::thread status_thread([&] {
+      std::uint64_t version = ~0ull;
+      while (publishing.load()) {
+        backend.wait_status_change(version, std::chrono::milliseconds(100));
+        const BridgeStatusSnapshot s = backend.status();
+        if (s.version == version) continue;
+        version = s.version;
+        publish_status(s);
+      }
+    });
+    int code = 0;
+    try {
+      code = trep::plant::run_plant_node(backend, model.params, options, participant);
+    } catch (...) {
+      publishing = false;
+      status_thread.join();
+      publish_status(backend.status());
+      throw;
+    }
+    publishing = false;
+    status_thread.join();
+    publish_status(backend.status());
+    status_writer.wait_for_acknowledgments(std::chrono::seconds(1));
+    spdlog::info("{}", backend.summary());
+    return code;
+  });
+}
