@@ -66,13 +66,16 @@ std::vector<std::string> Node::keys() const {
 }
 
 void Node::expect_only(std::initializer_list<const char*> allowed) const {
-  for (const std::string& k : keys()) {
-    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; });
+  const std::vector<std::string> all = keys();
+  for (auto it = all.begin(); it != all.end(); ++it) {
+    const std::string child_path = path_.empty() ? *it : path_ + "." + *it;
+    // yaml-cpp keeps both entries of a repeated key and reads the first: the second would be ignored.
+    if (std::find(all.begin(), it, *it) != it) throw ConfigError(fmt::format("{}: {}: duplicate key", origin_, child_path));
+    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return *it == a; });
     if (!known) {
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      throw ConfigError(fmt::format("{}: {}: unknown key (expected one of: {})", origin_,
-                                    path_.empty() ? k : path_ + "." + k, list));
+      throw ConfigError(fmt::format("{}: {}: unknown key (expected one of: {})", origin_, child_path, list));
     }
   }
 }

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 
 #include "trep/components/config.hpp"
 #include "trep/hw_bridge/protocol.hpp"
@@ -35,12 +34,7 @@ model::Vec3 vec3(const config::Node& n) {
 
 }  // namespace
 
-void expect_keys(const config::Node& map, std::initializer_list<const char*> allowed) {
-  map.expect_only(allowed);
-  std::set<std::string> seen;
-  for (const std::string& k : map.keys())
-    if (!seen.insert(k).second) map[k].fail("duplicate key");
-}
+void expect_keys(const config::Node& map, std::initializer_list<const char*> allowed) { map.expect_only(allowed); }
 
 double number_in(const config::Node& n, double min, double max) {
   const double v = n.as_double();

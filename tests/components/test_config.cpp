@@ -36,6 +36,18 @@ TEST(Config, WrongArraySizeAndUnknownKeys) {
   EXPECT_NE(error_of([&] { root["x"].expect_only({"a"}); }).find("x.typo: unknown key"), std::string::npos);
 }
 
+TEST(Config, DuplicateKeysAreRejectedByExpectOnly) {
+  // yaml-cpp itself accepts both and reads the first, so without the check the second is ignored.
+  const Node root = Node::from_string("a: 1\nx: {k: 1, j: 2, k: 3}\nn: {m:, m:}\na: 2", "t.yaml");
+  EXPECT_EQ(root["a"].as_int(), 1);
+  EXPECT_EQ(error_of([&] { root.expect_only({"a", "x", "n"}); }), "t.yaml: a: duplicate key");
+  EXPECT_EQ(error_of([&] { root["x"].expect_only({"k", "j"}); }), "t.yaml: x.k: duplicate key");
+  EXPECT_EQ(error_of([&] { root["n"].expect_only({"m"}); }), "t.yaml: n.m: duplicate key");  // null values too
+  const Node fine = Node::from_string("a: 1\nb: {a: 2}", "t.yaml");
+  EXPECT_EQ(error_of([&] { fine.expect_only({"a", "b"}); }), "");
+  EXPECT_EQ(error_of([&] { fine["b"].expect_only({"a"}); }), "");
+}
+
 TEST(Config, ValuesParse) {
   const Node root = Node::from_string("n: 2.5\ni: 3\nb: true\ns: pivs\nv: [1, 2, 3]", "t.yaml");
   EXPECT_DOUBLE_EQ(root["n"].as_positive(), 2.5);

@@ -30,7 +30,8 @@ class Node {
   bool is_map() const { return node_.IsMap(); }
   bool is_sequence() const { return node_.IsSequence(); }
   std::vector<std::string> keys() const;
-  // Rejects keys outside `allowed` (catches typos that would otherwise be silently ignored).
+  // Rejects keys outside `allowed` (catches typos that would otherwise be silently ignored) and
+  // keys given twice ("origin: key: duplicate key"; yaml-cpp would silently read the first).
   void expect_only(std::initializer_list<const char*> allowed) const;
 
   double as_double() const;  // finite

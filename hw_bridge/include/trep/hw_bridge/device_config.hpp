@@ -61,8 +61,7 @@ struct DeviceConfig {
 DeviceConfig load_device_config(const std::string& path, const model::Limits& model_limits);
 DeviceConfig parse_device_config(const config::Node& root, const model::Limits& model_limits);
 
-// Node::expect_only plus a check that no key appears twice (yaml-cpp keeps both silently and
-// reads the first). Throws config::ConfigError "origin: key: duplicate key".
+// Node::expect_only (unknown and duplicate keys), kept for the callers that name it.
 void expect_keys(const config::Node& map, std::initializer_list<const char*> allowed);
 // A finite number / an integer in [min, max]; otherwise ConfigError naming the key and the range.
 double number_in(const config::Node& n, double min, double max);
