@@ -3,6 +3,7 @@ find_package(ZLIB REQUIRED)
 add_library(trep_hw_protocol STATIC src/protocol.cpp src/device_config.cpp src/conversions.cpp src/udp_link.cpp)
 target_include_directories(trep_hw_protocol PUBLIC include)
 target_link_libraries(trep_hw_protocol PUBLIC trep_config trep_model PRIVATE ZLIB::ZLIB fmt::fmt)
+target_sources(trep_hw_protocol PRIVATE src/state_estimator.cpp)  # the bridge's state estimate (state_estimator.hpp)
 
 # The emulated robot: the Simbody plant behind the protocol. Simbody TUs must not see NDEBUG.
 add_library(trep_robot_emulator_lib STATIC src/emulator.cpp src/emulator_parts.cpp)

@@ -29,3 +29,13 @@ homing:                         # the move to the plan's start posture before mo
   max_accel_rad_s2: 1.0         # rate change per second while homing (gentle on the base)
   gain_1_s: 2.0                 # rate = gain * remaining angle, until max_rate
   tolerance_deg: 0.05           # homed when every joint is this close
+estimator:                      # optional (these are the defaults): how the bridge estimates rates and accelerations
+  rate:                         # dq, base_dx: a cubic through the last 25 samples, its slope 3 periods back
+    window_periods: 25
+    degree: 3
+    lag_periods: 3              # the delay of the estimate
+  acceleration:                 # ddq (and base_ddx without the accelerometer): a quartic over 51, 15 back
+    window_periods: 51
+    degree: 4
+    lag_periods: 15
+  use_accelerometer: true       # base_ddx is the accelerometer's reading when the packet carries one

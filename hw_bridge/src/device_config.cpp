@@ -7,6 +7,7 @@
 
 #include "trep/components/config.hpp"
 #include "trep/hw_bridge/protocol.hpp"
+#include "trep/hw_bridge/state_estimator.hpp"
 
 namespace trep::hw_bridge {
 namespace {
@@ -58,7 +59,8 @@ DeviceConfig load_device_config(const std::string& path, const model::Limits& mo
 }
 
 DeviceConfig parse_device_config(const config::Node& root, const model::Limits& model_limits) {
-  expect_keys(root, {"transport", "encoders", "gauge", "accelerometer", "limits", "tare", "homing"});
+  expect_keys(root, {"transport", "encoders", "gauge", "accelerometer", "limits", "tare", "homing", "estimator"});
+  parse_state_estimator_config(root);  // the bridge reads it again; a bad section fails here, at load
   DeviceConfig c;
 
   const config::Node transport = root["transport"];
