@@ -21,6 +21,7 @@ struct ControllerNode::Impl {
   Impl(const model::ModelParams& p, const ControllerNodeOptions& o, const dds::DdsOptions& d)
       : params(p),
         options(o),
+        base_estimator(o.base_estimator),
         participant("trep_controller", d),
         command_writer(participant, dds::kCommandTopic, dds::kStreamWriterProfile),
         diagnostics_writer(participant, dds::kDiagnosticsTopic, dds::kStreamWriterProfile),
@@ -102,7 +103,7 @@ struct ControllerNode::Impl {
     diagnostics.guard_count(guard_count);
     diagnostics_writer.write(diagnostics);
 
-    base_estimator.update(params, state, convert::to_vec3(msg.ddq()), msg.base_ddx_m_s2());
+    base_estimator.update(params, state, convert::to_vec3(msg.ddq()), msg.base_ddx_m_s2(), msg.seq());
     if (msg.seq() % kEstimatePeriods == kEstimatePeriods - 1) publish_estimate(msg);
     ++answered;
   }

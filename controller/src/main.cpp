@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
     trep::controller::ControllerNodeOptions options;
     options.law = trep::controller::parse_law(law);
     options.params = trep::controller::law_params(model);
+    options.base_estimator.period_s = model.control_period_s;
     if (!friction_file.empty()) options.params.friction = trep::controller::load_friction_model(friction_file);
     options.command_readers = command_readers;
     options.diagnostics_readers = diagnostics_readers;

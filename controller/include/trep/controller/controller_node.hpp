@@ -15,6 +15,7 @@ namespace trep::controller {
 struct ControllerNodeOptions {
   Law law = Law::Pivs;
   LawParams params;
+  BaseEstimatorOptions base_estimator;  // period_s: the model's control period
   // Readers that must have matched before the first answer (e.g. the logger), so none misses it.
   int command_readers = 1;
   int diagnostics_readers = 0;
