@@ -43,10 +43,14 @@ constexpr double kAccelerometerRms_m_s2 = 0.012;   // its noise sigma 0.01 and 1
 constexpr double kPolynomialExactness = 1e-9;      // relative, on exact polynomial motion
 constexpr double kLossDegradation = 1.3;           // RMS with 2 % loss and bursts vs without
 
+// Each run once per process (ctest runs every test in its own).
 const std::vector<SensorSample>& run(SensorMotion motion) {
-  static const std::vector<SensorSample> scenario = test_support::sensor_run({SensorMotion::Scenario, 4000});
+  if (motion == SensorMotion::Scenario) {
+    static const std::vector<SensorSample> scenario = test_support::sensor_run({SensorMotion::Scenario, 4000});
+    return scenario;
+  }
   static const std::vector<SensorSample> sines = test_support::sensor_run({SensorMotion::Sines, 4000});
-  return motion == SensorMotion::Scenario ? scenario : sines;
+  return sines;
 }
 
 // The estimates of one run, and of the same estimator fed the exact (unquantized, noiseless)
