@@ -136,9 +136,9 @@ bool StateEstimator::fit(const PolynomialFitConfig& f, int order, Sample& out) c
     k_oldest = k_[idx];
     ++n;
   }
-  // Enough samples (half the window, one more than the coefficients) around the evaluation time:
-  // never an extrapolation.
-  if (n < coefficients + 1 || 2 * n < f.window_periods || k_oldest > k_eval) return false;
+  // Enough samples (half the window, one more than the coefficients) on both sides of the
+  // evaluation time: never an extrapolation.
+  if (n < coefficients + 1 || 2 * n < f.window_periods || k_oldest > k_eval || k_[head_] < k_eval) return false;
   const Eigen::LDLT<Gram> ldlt(gram);
   if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > kMinReciprocalCondition)) return false;
   const Moments c = ldlt.solve(moments);
@@ -150,7 +150,7 @@ bool StateEstimator::fit(const PolynomialFitConfig& f, int order, Sample& out) c
     double sum = 0.0;
     for (int j = order; j < coefficients; ++j) {
       double falling = 1.0;  // j! / (j - order)!
-      for (int m = 0; m < order; ++m) falling *= j - m;
+      for (int r = 0; r < order; ++r) falling *= j - r;
       sum += c(j, ch) * falling * std::pow(s_eval, j - order);
     }
     out[ch] = sum * scale;

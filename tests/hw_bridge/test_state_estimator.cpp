@@ -301,6 +301,13 @@ TEST(StateEstimator, StartOutageRestartAndNonFinite) {
   EXPECT_TRUE(std::isnan(e.state.q[1]));
   EXPECT_TRUE(e.state.dq.allFinite() && e.ddq_rad_s2.allFinite());
   EXPECT_NEAR(e.state.dq[0], 0.5, 1e-9);
+  // Non-finite samples for longer than the rate lag: no extrapolation past the newest sample.
+  for (std::uint64_t seq = 1101; seq < 1105; ++seq) {
+    m.seq = seq;
+    e = estimator.update(m);
+  }
+  EXPECT_FALSE(e.rates_valid);
+  EXPECT_TRUE(e.accelerations_valid);
   // The robot restarted (seq from 1 again): a new start.
   e = ramp(1);
   EXPECT_FALSE(e.rates_valid);
