@@ -70,7 +70,8 @@ void Node::expect_only(std::initializer_list<const char*> allowed) const {
   for (auto it = all.begin(); it != all.end(); ++it) {
     const std::string child_path = path_.empty() ? *it : path_ + "." + *it;
     // yaml-cpp keeps both entries of a repeated key and reads the first: the second would be ignored.
-    if (std::find(all.begin(), it, *it) != it) throw ConfigError(fmt::format("{}: {}: duplicate key", origin_, child_path));
+    if (std::find(all.begin(), it, *it) != it)
+      throw ConfigError(fmt::format("{}: {}: duplicate key", origin_, child_path));
     const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return *it == a; });
     if (!known) {
       std::string list;

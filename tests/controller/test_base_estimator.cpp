@@ -77,8 +77,8 @@ controller::BaseEstimate run_on_bridge_states(const std::vector<test_support::Se
 }
 
 void print(const char* what, const controller::BaseEstimate& e) {
-  std::printf("%s: K_b %.2f N/m (%+.3f %%), D_b %.3f N s/m (%+.2f %%), %.4f Hz, damping ratio %.5f, %ld samples\n", what,
-              e.stiffness_n_m, 100 * (e.stiffness_n_m / stiffness() - 1), e.damping_n_s_m,
+  std::printf("%s: K_b %.2f N/m (%+.3f %%), D_b %.3f N s/m (%+.2f %%), %.4f Hz, damping ratio %.5f, %ld samples\n",
+              what, e.stiffness_n_m, 100 * (e.stiffness_n_m / stiffness() - 1), e.damping_n_s_m,
               100 * (e.damping_n_s_m / damping() - 1), e.natural_frequency_hz, e.damping_ratio, e.samples);
 }
 }  // namespace

@@ -28,20 +28,20 @@ constexpr double kPeriodS = 0.001;
 constexpr int kSettlePeriods = 100;  // the windows fill; errors are taken after this
 
 // Measured with the defaults (PROTOCOL.md "What the bridge publishes"), with margin for seeds.
-constexpr double kJointRateRms_rad_s = 0.004;        // measured 0.0019-0.0033
-constexpr double kBaseRateRms_m_s = 1.2e-4;          // measured 8.4e-5-8.8e-5
+constexpr double kJointRateRms_rad_s = 0.004;         // measured 0.0019-0.0033
+constexpr double kBaseRateRms_m_s = 1.2e-4;           // measured 8.4e-5-8.8e-5
 constexpr double kJointAccelerationRms_rad_s2 = 0.1;  // smooth motion; measured 0.055-0.065
 constexpr double kBaseAccelerationRms_m_s2 = 0.006;   // smooth motion; measured 0.0033
 // On the scenario most of the acceleration error is motion no 1 kHz sampling resolves (the rate
 // servo's response to each period's new command): the noise part alone is bounded here.
-constexpr double kJointAccelerationNoiseRms_rad_s2 = 0.12;  // measured 0.06-0.08
-constexpr double kBaseAccelerationNoiseRms_m_s2 = 0.004;    // measured 0.0023
+constexpr double kJointAccelerationNoiseRms_rad_s2 = 0.12;    // measured 0.06-0.08
+constexpr double kBaseAccelerationNoiseRms_m_s2 = 0.004;      // measured 0.0023
 constexpr double kScenarioJointAccelerationRms_rad_s2 = 0.7;  // measured 0.30-0.50, of which ~all unresolvable
 constexpr double kScenarioBaseAccelerationRms_m_s2 = 0.03;    // measured 0.020
-constexpr double kDelayTolerance_periods = 0.75;   // best-fitting delay vs the stated one
-constexpr double kAccelerometerRms_m_s2 = 0.012;   // its noise sigma 0.01 and 1 mm/s^2 counts
-constexpr double kPolynomialExactness = 1e-9;      // relative, on exact polynomial motion
-constexpr double kLossDegradation = 1.3;           // RMS with 2 % loss and bursts vs without
+constexpr double kDelayTolerance_periods = 0.75;              // best-fitting delay vs the stated one
+constexpr double kAccelerometerRms_m_s2 = 0.012;              // its noise sigma 0.01 and 1 mm/s^2 counts
+constexpr double kPolynomialExactness = 1e-9;                 // relative, on exact polynomial motion
+constexpr double kLossDegradation = 1.3;                      // RMS with 2 % loss and bursts vs without
 
 // Each run once per process (ctest runs every test in its own).
 const std::vector<SensorSample>& run(SensorMotion motion) {
@@ -90,7 +90,8 @@ double at(const Signal& s, double k, int n) {
   return (1 - f) * s(i) + f * s(i + 1);
 }
 
-double rms(const Signal& estimate, const Signal& truth, double delay, int n, const std::vector<bool>* received = nullptr) {
+double rms(const Signal& estimate, const Signal& truth, double delay, int n,
+           const std::vector<bool>* received = nullptr) {
   double sum = 0;
   int count = 0;
   for (int k = kSettlePeriods; k < n; ++k) {
@@ -143,7 +144,8 @@ TEST(StateEstimator, RatesOnTheScenarioAndTheSmoothMotion) {
       const double r = rms(est, truth, reference.rate_delay_periods(), n);
       const double delay = best_delay(est, truth, n);
       std::printf("%s rate %s: rms %.3g (raw difference %.3g), best delay %.2f periods\n",
-                  motion == SensorMotion::Scenario ? "scenario" : "sines", kChannel[c], r, rms(raw, truth, 0.5, n), delay);
+                  motion == SensorMotion::Scenario ? "scenario" : "sines", kChannel[c], r, rms(raw, truth, 0.5, n),
+                  delay);
       EXPECT_LT(r, c < 3 ? kJointRateRms_rad_s : kBaseRateRms_m_s) << kChannel[c];
       EXPECT_NEAR(delay, reference.rate_delay_periods(), kDelayTolerance_periods) << kChannel[c];
     }
@@ -243,7 +245,7 @@ TEST(StateEstimator, ExactOnPolynomialsOfItsDegreeWithGaps) {
   StateEstimatorConfig config;
   config.use_accelerometer = false;
   StateEstimator estimator(config, kPeriodS);
-  const auto cubic = [](double t) { return 0.3 + 1.2 * t - 4.0 * t * t + 9.0 * t * t * t; };      // rate fit: degree 3
+  const auto cubic = [](double t) { return 0.3 + 1.2 * t - 4.0 * t * t + 9.0 * t * t * t; };  // rate fit: degree 3
   const auto quartic = [](double t) { return -0.1 + 0.5 * t + 2.0 * t * t - 3.0 * t * t * t + 7.0 * t * t * t * t; };
   const auto d1 = [](double t) { return 1.2 - 8.0 * t + 27.0 * t * t; };
   const auto d2q = [](double t) { return 4.0 - 18.0 * t + 84.0 * t * t; };
@@ -369,7 +371,8 @@ TEST(StateEstimatorConfig, DefaultsSectionAndErrorsNameTheKey) {
   EXPECT_EQ(config_error("estimator: {use_accelerometer: maybe}"),
             "device.yaml: estimator.use_accelerometer: expected true or false, got 'maybe'");
   EXPECT_NE(config_error("estimator: {rates: {}}").find("estimator.rates: unknown key"), std::string::npos);
-  EXPECT_EQ(config_error("estimator:\n  rate: {degree: 2}\n  rate: {degree: 3}"), "device.yaml: estimator.rate: duplicate key");
+  EXPECT_EQ(config_error("estimator:\n  rate: {degree: 2}\n  rate: {degree: 3}"),
+            "device.yaml: estimator.rate: duplicate key");
 }
 
 TEST(StateEstimatorConfig, TheDeviceFileValidatesItsSectionAndTheConstructorItsConfig) {
@@ -389,7 +392,8 @@ TEST(StateEstimatorConfig, TheDeviceFileValidatesItsSectionAndTheConstructorItsC
     parse_device_config(config::Node::from_string(bad, "device.yaml"), limits);
     ADD_FAILURE() << "accepted";
   } catch (const config::ConfigError& e) {
-    EXPECT_STREQ(e.what(), "device.yaml: estimator.acceleration.window_periods: must be an integer in [6, 255], got 300");
+    EXPECT_STREQ(e.what(),
+                 "device.yaml: estimator.acceleration.window_periods: must be an integer in [6, 255], got 300");
   }
   StateEstimatorConfig c;
   c.rate.lag_periods = 25;

@@ -21,7 +21,8 @@ model::Vec3 sine_rates(double t_s) {
   constexpr double kFadeInS = 0.5;
   model::Vec3 v = model::Vec3::Zero();
   for (int j = 0; j < 3; ++j)
-    for (int i = 0; i < 3; ++i) v[j] += kAmplitudeRadS[j] / (i + 1) * std::sin(2 * M_PI * kFrequencyHz[j][i] * t_s + 0.7 * i + j);
+    for (int i = 0; i < 3; ++i)
+      v[j] += kAmplitudeRadS[j] / (i + 1) * std::sin(2 * M_PI * kFrequencyHz[j][i] * t_s + 0.7 * i + j);
   return std::min(1.0, t_s / kFadeInS) * v;
 }
 }  // namespace
@@ -63,8 +64,10 @@ std::vector<SensorSample> sensor_run(const SensorRunOptions& o) {
     p.seq = static_cast<std::uint64_t>(k) + 1;
     p.robot_time_ns = static_cast<std::uint64_t>(std::llround((1000.0 + t_s) * 1e9));
     for (int j = 0; j < 3; ++j) p.encoder_counts[j] = hw_bridge::encoder_counts(s.truth.q[j], j, dev);
-    p.gauge_counts = hw_bridge::gauge_counts(s.truth.base_x_m, kGaugeTrueOffsetCounts, o.gauge_noise_counts * normal(noise_rng), dev);
-    p.accel_counts = hw_bridge::accel_counts(plant.base_acceleration_m_s2() + o.accel_noise_m_s2 * normal(noise_rng), dev);
+    p.gauge_counts = hw_bridge::gauge_counts(s.truth.base_x_m, kGaugeTrueOffsetCounts,
+                                             o.gauge_noise_counts * normal(noise_rng), dev);
+    p.accel_counts =
+        hw_bridge::accel_counts(plant.base_acceleration_m_s2() + o.accel_noise_m_s2 * normal(noise_rng), dev);
     s.measured = hw_bridge::measure(p, dev);
     run.push_back(s);
 
