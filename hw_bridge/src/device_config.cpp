@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 
 #include "trep/components/config.hpp"
 #include "trep/hw_bridge/protocol.hpp"
+#include "trep/hw_bridge/state_estimator.hpp"
 
 namespace trep::hw_bridge {
 namespace {
@@ -35,12 +35,7 @@ model::Vec3 vec3(const config::Node& n) {
 
 }  // namespace
 
-void expect_keys(const config::Node& map, std::initializer_list<const char*> allowed) {
-  map.expect_only(allowed);
-  std::set<std::string> seen;
-  for (const std::string& k : map.keys())
-    if (!seen.insert(k).second) map[k].fail("duplicate key");
-}
+void expect_keys(const config::Node& map, std::initializer_list<const char*> allowed) { map.expect_only(allowed); }
 
 double number_in(const config::Node& n, double min, double max) {
   const double v = n.as_double();
@@ -64,7 +59,8 @@ DeviceConfig load_device_config(const std::string& path, const model::Limits& mo
 }
 
 DeviceConfig parse_device_config(const config::Node& root, const model::Limits& model_limits) {
-  expect_keys(root, {"transport", "encoders", "gauge", "accelerometer", "limits", "tare", "homing"});
+  expect_keys(root, {"transport", "encoders", "gauge", "accelerometer", "limits", "tare", "homing", "estimator"});
+  parse_state_estimator_config(root);  // the bridge reads it again; a bad section fails here, at load
   DeviceConfig c;
 
   const config::Node transport = root["transport"];
