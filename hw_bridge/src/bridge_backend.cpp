@@ -51,7 +51,7 @@ const char* to_string(BridgeState state) {
 }
 
 BridgeBackend::BridgeBackend(const BridgeOptions& options)
-    : options_(options), device_(options_.device), jitter_(std::chrono::microseconds(20000)),
+    : options_(options), device_(options_.device), estimator_(options.estimator, options.period_s), jitter_(std::chrono::microseconds(20000)),
       latency_(std::chrono::microseconds(20000)) {}
 
 BridgeBackend::~BridgeBackend() = default;
@@ -113,6 +113,7 @@ void BridgeBackend::publish_stats(bool force) {
     s.packets_accepted = sensors_.counters().accepted();
     s.packets_rejected = sensors_.counters().rejected();
     s.packets_lost = sensors_.guard().skipped();
+    s.packets_skipped = overrun_packets_;
     s.robot_rejected_commands = packet_.rejected_commands;
     if (force) s.rejected_by_class = sensors_.counters().to_string();  // allocates: transitions only
   }
@@ -133,11 +134,11 @@ std::string BridgeBackend::summary() const {
   const BridgeStatusSnapshot s = status();
   return fmt::format(
       "bridge {} ({}): {} periods; period mean {:.1f} us; jitter p50/p99/max {:.0f}/{:.0f}/{:.0f} us; "
-      "sensor-in to command-out p50/p99/max {:.0f}/{:.0f}/{:.0f} us; sensor packets {}; lost {}; robot watchdog "
-      "trips {}; commands the robot rejected {}",
+      "sensor-in to command-out p50/p99/max {:.0f}/{:.0f}/{:.0f} us; sensor packets {}; lost {}; skipped (behind) {}; "
+      "robot watchdog trips {}; commands the robot rejected {}",
       to_string(s.state), s.reason, s.periods, s.period_mean_us, s.jitter_p50_us, s.jitter_p99_us, s.jitter_max_us,
       s.latency_p50_us, s.latency_p99_us, s.latency_max_us, sensors_.counters().to_string(), s.packets_lost,
-      s.watchdog_trips, s.robot_rejected_commands);
+      s.packets_skipped, s.watchdog_trips, s.robot_rejected_commands);
 }
 
 BridgeBackend::Receive BridgeBackend::receive(std::chrono::nanoseconds timeout) {
@@ -163,6 +164,7 @@ BridgeBackend::Receive BridgeBackend::receive(std::chrono::nanoseconds timeout) 
     previous_measurement_ = measurement_;
     packet_ = p;
     measurement_ = measure(p, device_);
+    estimator_.update(measurement_);
     const Clock::time_point now = Clock::now();
     if (have_packet_) {
       const auto interval = now - arrival_;
@@ -191,20 +193,6 @@ bool BridgeBackend::answer(const model::Vec3& dq_rad_s, std::uint8_t enable_bits
   const bool sent = link_->send(device_.robot, bytes.data(), bytes.size());
   latency_.add(Clock::now() - arrival_);
   return sent;
-}
-
-void BridgeBackend::update_estimates(double dt_s) {
-  // First differences of the measured angles and deflection over the packets' interval.
-  const model::Vec3 dq = (measurement_.q_rad - previous_measurement_.q_rad) / dt_s;
-  const double base_dx = (measurement_.base_x_m - previous_measurement_.base_x_m) / dt_s;
-  ddq_ = (dq - previous_dq_) / dt_s;
-  base_ddx_ = (base_dx - previous_base_dx_) / dt_s;
-  previous_dq_ = dq;
-  previous_base_dx_ = base_dx;
-  estimate_.q = measurement_.q_rad;
-  estimate_.base_x_m = measurement_.base_x_m;
-  estimate_.dq = dq;
-  estimate_.base_dx_m_s = base_dx;
 }
 
 template <class Rate, class Done>
@@ -250,6 +238,9 @@ Status BridgeBackend::configure() {
     case Receive::Error: return fail(BridgeState::Fault, last_error());
   }
   paced_ = packet_.paced();
+  spdlog::info("published rates are estimates {} periods late, accelerations {} (base: {})",
+               estimator_.rate_delay_periods(), estimator_.acceleration_delay_periods(),
+               estimator_.base_acceleration_delay_periods() == 0 ? "the accelerometer, 0" : "the gauge, the same");
   if (paced_) spdlog::info("a paced robot has no clock: silence is a fault after {} s", options_.paced_receive_timeout_s);
   spdlog::info("robot found at {}: {} mode, robot clock at {:.3f} s", device_.robot.to_string(),
                paced_ ? "paced" : "real-time", measurement_.robot_time_s);
@@ -280,7 +271,7 @@ Status BridgeBackend::activate() {
   if (st != Status::Ok || Shutdown::requested()) return st;
   if (tare.saturated()) return fail(BridgeState::Fault, "taring the strain gauge: a reading was saturated");
   device_.gauge_offset_counts = tare.offset_counts();
-  measurement_ = measure(packet_, device_);
+  measurement_ = measure(packet_, device_);  // the settling below refills the estimator's windows after the offset step
   spdlog::info("strain gauge tared: offset {:.1f} counts ({:.1f} counts noise) over {} readings", tare.offset_counts(),
                tare.noise_counts(), device_.tare_samples);
 
@@ -312,14 +303,6 @@ Status BridgeBackend::activate() {
              [&] { return packet_.seq >= settle_until_seq; });
   if (st != Status::Ok || Shutdown::requested()) return st;
 
-  previous_measurement_ = measurement_;
-  update_estimates(options_.period_s);
-  previous_dq_.setZero();
-  previous_base_dx_ = 0;
-  ddq_.setZero();
-  base_ddx_ = 0;
-  estimate_.dq.setZero();
-  estimate_.base_dx_m_s = 0;
   jitter_ = DurationHistogram(std::chrono::microseconds(20000));
   latency_ = DurationHistogram(std::chrono::microseconds(20000));
   interval_sum_us_ = 0;
@@ -352,10 +335,11 @@ Status BridgeBackend::read(plant::Sample& out) {
   }
   watchdog_seen_ = robot_watchdog;
 
+  const EstimatedState& e = estimator_.estimate();
   out.stamp_s = measurement_.robot_time_s;
-  out.state = estimate_;
-  out.ddq_rad_s2 = ddq_;
-  out.base_ddx_m_s2 = measurement_.has_base_ddx ? measurement_.base_ddx_m_s2 : base_ddx_;
+  out.state = e.state;
+  out.ddq_rad_s2 = e.ddq_rad_s2;
+  out.base_ddx_m_s2 = e.base_ddx_m_s2;
   out.tau_applied_nm.setZero();  // velocity-servoed drives do not report torque
   out.torque_limited = (packet_.amplifier_status & amp_status::kTorqueLimited) != 0;
   out.stop_requested = limit_latched_ || estop_latch_.latched() || watchdog_seen_;
@@ -396,8 +380,10 @@ Status BridgeBackend::advance() {
       return Status::Timeout;
     case Receive::Error: return fail(BridgeState::Fault, last_error());
   }
-  const double dt_s = measurement_.robot_time_s - previous_measurement_.robot_time_s;
-  update_estimates(dt_s > 0 ? dt_s : options_.period_s);
+  // Behind the robot (this process was descheduled): answer only the newest packet, as an answer
+  // to an older one would come too late to be applied. The skipped ones still feed the estimator.
+  if (!paced_)
+    while (receive(0ns) == Receive::Packet) ++overrun_packets_;
   return Status::Ok;
 }
 

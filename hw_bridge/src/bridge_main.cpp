@@ -51,6 +51,7 @@ void fill(const BridgeStatusSnapshot& s, std::uint64_t seq, trep::BridgeStatus& 
   m.packets_accepted(s.packets_accepted);
   m.packets_rejected(s.packets_rejected);
   m.packets_lost(s.packets_lost);
+  m.packets_skipped(s.packets_skipped);
   m.rejected_by_class(s.rejected_by_class);
   m.robot_rejected_commands(s.robot_rejected_commands);
 }
@@ -115,6 +116,7 @@ int main(int argc, char** argv) {
     driver.clock = trep::plant::parse_clock_mode(clock);
     driver.period_s = model.control_period_s;
     bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);
+    bridge.estimator = trep::hw_bridge::load_state_estimator_config(device_file);
     try {
       if (!robot.empty()) bridge.device.robot = trep::hw_bridge::parse_endpoint(robot);
       if (!bind.empty()) bridge.device.bridge = trep::hw_bridge::parse_endpoint(bind);

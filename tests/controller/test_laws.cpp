@@ -332,7 +332,9 @@ TEST(PinvVelocity, IsTheVelocityLawWithoutItsVibrationTerm) {
     controller::compute_command(Law::PivsVelocity, params(), p, s, 0.0, ref, pivs);
     EXPECT_EQ(pinv.mode, CommandMode::Velocity);
     EXPECT_EQ(pinv.dq_ref, expected.dq_ref) << "trial " << trial;
-    if (s.base_x_m != 0) EXPECT_NE(pinv.dq_ref, pivs.dq_ref) << "trial " << trial;
+    if (s.base_x_m != 0) {
+      EXPECT_NE(pinv.dq_ref, pivs.dq_ref) << "trial " << trial;
+    }
   }
 }
 

@@ -77,6 +77,7 @@ class TestBridge {
         from_ = dg;
         SensorPacket p;
         const PacketStatus s = sensors_.receive(buf.data(), dg.length, p);
+        if (s == PacketStatus::replayed) continue;  // a paced robot's resend of a packet not answered yet
         EXPECT_EQ(s, PacketStatus::ok) << to_string(s);
         robot_ = dg.from;
         if (s == PacketStatus::ok) return p;

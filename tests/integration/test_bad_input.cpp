@@ -69,7 +69,7 @@ TEST(BadInput, MissingAndMalformedModelKeys) {
 
 TEST(BadInput, UnknownControlLaw) {
   expect_one_line_error(run_program({binary("controller/trep_controller"), "--law", "foo"}),
-                        "unknown control law 'foo' (known: pivs, pinv, pivs_velocity, scvs, pivs_sr)");
+                        "unknown control law 'foo' (known: pivs, pinv, pivs_velocity, pinv_velocity, scvs, pivs_sr)");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--law", "foo"}), "unknown control law 'foo'");
   TempDir dir;
   write_file(dir.file("deploy.yaml"), "runs:\n  - law: pivs\n  - law: scvz\n");

@@ -144,7 +144,7 @@ TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   g.controller().send_signal(SIGKILL);
   const auto status = g.bridge().wait_for(std::chrono::seconds(20));
-  ASSERT_TRUE(status) << "the bridge finishes the run on its own";
+  ASSERT_TRUE(status) << "the bridge finishes the run on its own\n" << g.bridge_err();
   EXPECT_EQ(*status, 3) << g.bridge_err();
   EXPECT_NE(g.bridge_err().find("safe stop: the driver's watchdog"), std::string::npos) << g.bridge_err();
   g.emulator().stop();
@@ -162,8 +162,14 @@ TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
   ASSERT_LT(first_stop, log.rows.size()) << "the robot was never disabled";
   std::size_t held = 1;
   while (held < first_stop - start && log.vec(first_stop - held - 1, "dq_ref") == log.vec(first_stop - 1, "dq_ref")) ++held;
-  EXPECT_LE(held, static_cast<std::size_t>(kWatchdogPeriods + 1)) << "the last command was held too long";
   EXPECT_GE(held, 2u) << "the stop came before the controller died?";
+  // In the bridge's periods (the sensor packet each applied command answered): the stop answers a
+  // packet at most watchdog_periods + 1 after the controller's last answer...
+  const std::size_t last_fresh = first_stop - held;
+  EXPECT_LE(log.at(first_stop, "answers_seq") - log.at(last_fresh, "answers_seq"), kWatchdogPeriods + 1)
+      << "the last command was held too long";
+  // ...and the robot applied it within two periods of that packet (one of transport, one of jitter).
+  EXPECT_LE(log.at(first_stop, "seq") - log.at(first_stop, "answers_seq"), 2);
   for (std::size_t row = first_stop; row < log.rows.size(); ++row) {
     ASSERT_EQ(log.at(row, "enable_bits"), 0) << "latched, row " << row;
     ASSERT_TRUE(log.vec(row, "dq_ref").isZero()) << "row " << row;

@@ -18,6 +18,7 @@
 #include "trep/hw_bridge/conversions.hpp"
 #include "trep/hw_bridge/device_config.hpp"
 #include "trep/hw_bridge/protocol.hpp"
+#include "trep/hw_bridge/state_estimator.hpp"
 #include "trep/hw_bridge/udp_link.hpp"
 #include "trep/plant/backend.hpp"
 
@@ -28,6 +29,7 @@ const char* to_string(BridgeState state);
 
 struct BridgeOptions {
   DeviceConfig device;
+  StateEstimatorConfig estimator;               // device.yaml's estimator section
   double period_s = 1e-3;
   model::Vec3 home_q_rad = model::Vec3::Zero();  // the plan's start posture (the model's initial q)
   double connect_timeout_s = 30;                 // for the robot's first sensor packet
@@ -49,6 +51,7 @@ struct BridgeStatusSnapshot {
   double latency_p50_us = 0, latency_p99_us = 0, latency_max_us = 0;
   std::uint64_t watchdog_trips = 0;
   std::uint64_t packets_accepted = 0, packets_rejected = 0, packets_lost = 0;
+  std::uint64_t packets_skipped = 0;  // valid, but newer ones were already queued: not answered
   std::string rejected_by_class;
   std::uint64_t robot_rejected_commands = 0;
 };
@@ -92,7 +95,6 @@ class BridgeBackend : public plant::Backend {
   plant::Status serve(const char* what, double timeout_s, Rate rate, Done done);
   void transition(BridgeState state, const std::string& reason);
   void publish_stats(bool force);
-  void update_estimates(double dt_s);
   plant::Status fail(BridgeState state, const std::string& reason);
   double silence_timeout_s() const { return paced_ ? options_.paced_receive_timeout_s : device_.receive_timeout_s; }
   void handle_reset();
@@ -109,12 +111,9 @@ class BridgeBackend : public plant::Backend {
   bool paced_ = false;
   bool have_packet_ = false;
 
-  // Estimates from the measured angles and deflection (first differences over the packets' interval).
-  model::RobotState estimate_;
-  model::Vec3 previous_dq_ = model::Vec3::Zero();
-  double previous_base_dx_ = 0;
-  model::Vec3 ddq_ = model::Vec3::Zero();
-  double base_ddx_ = 0;
+  // Rates and accelerations from the measured angles and deflection, fed every packet (also
+  // before the run, so its windows are full at the first state).
+  StateEstimator estimator_;
   Measurement previous_measurement_;
 
   BridgeState state_ = BridgeState::Idle;  // the loop's copy of status_.state
@@ -125,7 +124,7 @@ class BridgeBackend : public plant::Backend {
   bool limit_latched_ = false;
   bool watchdog_seen_ = false;
   bool safe_stop_ = false;
-  std::uint64_t periods_ = 0, watchdog_trips_ = 0;
+  std::uint64_t periods_ = 0, watchdog_trips_ = 0, overrun_packets_ = 0;
   DurationHistogram jitter_, latency_;
   double interval_sum_us_ = 0;
   std::uint64_t intervals_ = 0;
