@@ -1,6 +1,7 @@
 // trep_bench: the lockstep loop's time budget, part by part, next to the real graph.
 //   1. Fast DDS ping-pong of a PlantState between two processes (this binary, re-run with --echo)
-//   2. SimbodyPlant::step in the scenario's closed loop
+//   2. SimbodyPlant::step in the scenario's closed loop; step_velocity (joint rate servo) under
+//      the velocity law
 //   3. pivs_torque over the scenario's states, with a heap-allocation count
 //   4. the lockstep scenario through trep_launch (wall time per control step)
 #include <trepPubSubTypes.h>
@@ -52,6 +53,8 @@ constexpr const char* kPongTopic = "trep/bench/pong";
 constexpr double kRatioTarget = 1.3;
 constexpr double kLawTargetNs = 5000;
 constexpr double kPlantReferenceUs = 70;
+// Issue: plant (and emulator) step one period with the velocity servo on in <= 30 % of the period.
+constexpr double kVelocityStepShare = 0.3;
 
 struct BenchOptions {
   int round_trips = 5000;
@@ -206,9 +209,51 @@ struct LawInput {
   TaskReference ref;
 };
 
+// What one plant call costs beyond its time: heap allocations and the integrator's work.
+struct PlantWork {
+  std::uint64_t allocations = 0;
+  double realizations_per_period = 0;
+  double steps_per_period = 0;
+  std::int64_t max_realizations = 0;  // in one period
+  std::int64_t rejected_steps = 0;    // attempted but not taken, over the run
+};
+
+class PlantWorkMeter {
+ public:
+  explicit PlantWorkMeter(const trep::plant_sim::SimbodyPlant& plant) : plant_(plant) {}
+  void begin() {
+    counts_ = plant_.integrator_counts();
+    allocations_ = trep::bench::allocation_count();
+  }
+  void end() {
+    work_.allocations += trep::bench::allocation_count() - allocations_;
+    const auto now = plant_.integrator_counts();
+    const std::int64_t realizations = now.realizations - counts_.realizations;
+    work_.max_realizations = std::max(work_.max_realizations, realizations);
+    realizations_ += realizations;
+    steps_ += now.steps_taken - counts_.steps_taken;
+    work_.rejected_steps += (now.steps_attempted - counts_.steps_attempted) - (now.steps_taken - counts_.steps_taken);
+    ++periods_;
+  }
+  PlantWork result() const {
+    PlantWork w = work_;
+    w.realizations_per_period = static_cast<double>(realizations_) / std::max<std::int64_t>(periods_, 1);
+    w.steps_per_period = static_cast<double>(steps_) / std::max<std::int64_t>(periods_, 1);
+    return w;
+  }
+
+ private:
+  const trep::plant_sim::SimbodyPlant& plant_;
+  trep::plant_sim::SimbodyPlant::IntegratorCounts counts_;
+  std::uint64_t allocations_ = 0;
+  std::int64_t realizations_ = 0, steps_ = 0, periods_ = 0;
+  PlantWork work_;
+};
+
 struct ClosedLoop {
   std::vector<LawInput> inputs;
   Stats step_us;
+  PlantWork work;
   double accuracy = 0;
   double period_s = 0;
   double max_abs_base_x_m = 0;
@@ -233,6 +278,7 @@ ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
   step_us.reserve(steps);
   TorqueCommand command;
   LawDiagnostics diag;
+  PlantWorkMeter meter(plant);
   for (std::size_t k = 0; k < steps; ++k) {
     LawInput in;
     in.state = plant.state();
@@ -241,12 +287,64 @@ ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
     trep::controller::pivs_torque(model.params, gains, in.state, in.base_ddx_m_s2, in.ref, command, diag);
     loop.inputs.push_back(in);
     loop.max_abs_base_x_m = std::max(loop.max_abs_base_x_m, std::abs(in.state.base_x_m));
+    meter.begin();
     const auto t0 = Clock::now();
     plant.step(command.tau, model.control_period_s);
-    step_us.push_back(micros(Clock::now() - t0));
+    const auto t1 = Clock::now();
+    meter.end();
+    step_us.push_back(micros(t1 - t0));
     if ((k & 255) == 0) throw_if_interrupted();
   }
   loop.step_us = summarize(std::move(step_us));
+  loop.work = meter.result();
+  return loop;
+}
+
+struct VelocityLoop {
+  Stats step_us;
+  PlantWork work;
+  double max_abs_base_x_m = 0;
+  double max_tip_error_m = 0;
+  std::size_t limited_periods = 0;
+};
+
+// The scenario under the velocity law (pivs_velocity) through the plant's joint rate servo, as
+// the graph runs it: SimbodyPlant::step_velocity timed.
+VelocityLoop run_velocity_loop(const trep::model::TrepModel& model) {
+  trep::plant_sim::PlantOptions plant_options;
+  plant_options.velocity_servo = model.velocity_servo;
+  trep::plant_sim::SimbodyPlant plant(model.params, plant_options);
+  plant.reset(model.initial_state);
+  const trep::trajectory::Plan plan = trep::trajectory::circle_scenario(
+      trep::model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q), model.circle,
+      model.circle.radius_m);
+  const trep::controller::LawParams params = trep::controller::law_params(model);
+  const std::size_t steps = model.scenario_periods();
+
+  VelocityLoop loop;
+  std::vector<double> step_us;
+  step_us.reserve(steps);
+  trep::controller::LawOutput out;
+  PlantWorkMeter meter(plant);
+  for (std::size_t k = 0; k < steps; ++k) {
+    const trep::model::RobotState state = plant.state();
+    const TaskReference ref = trep::trajectory::evaluate(plan, plant.time_s());
+    trep::controller::compute_command(trep::controller::Law::PivsVelocity, model.params, params, state,
+                                      plant.base_acceleration_m_s2(), ref, out);
+    loop.max_abs_base_x_m = std::max(loop.max_abs_base_x_m, std::abs(state.base_x_m));
+    if (plant.time_s() < model.circle.duration_s)
+      loop.max_tip_error_m = std::max(loop.max_tip_error_m, out.diag.tip_error.norm());
+    meter.begin();
+    const auto t0 = Clock::now();
+    plant.step_velocity(out.dq_ref, model.control_period_s);
+    const auto t1 = Clock::now();
+    meter.end();
+    step_us.push_back(micros(t1 - t0));
+    if (plant.last_torque_limited()) ++loop.limited_periods;
+    if ((k & 255) == 0) throw_if_interrupted();
+  }
+  loop.step_us = summarize(std::move(step_us));
+  loop.work = meter.result();
   return loop;
 }
 
@@ -412,6 +510,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   // The law and the plant run first, before any DDS thread exists, so the allocation count sees
   // only the timed loop.
   std::optional<ClosedLoop> loop;
+  std::optional<VelocityLoop> velocity_loop;
   std::optional<LawResult> law;
   std::vector<std::pair<std::string, LawResult>> every_law;
   std::optional<PingPongResult> pingpong;
@@ -419,6 +518,10 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (options.wants("plant") || options.wants("law")) {
     progress("closed loop (Simbody plant + pivs law, the scenario's 4 s)");
     loop = run_closed_loop(model);
+  }
+  if (options.wants("plant")) {
+    progress("velocity-mode closed loop (Simbody plant with its joint rate servo + pivs_velocity law)");
+    velocity_loop = run_velocity_loop(model);
   }
   if (options.wants("law")) {
     progress("control law alone");
@@ -453,6 +556,21 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                   loop->period_s * 1e3, loop->max_abs_base_x_m * 1e3);
     print_row("2 plant step", loop->step_us, 1, "us", note);
   }
+  if (velocity_loop) {
+    std::snprintf(note, sizeof note, "SimbodyPlant::step_velocity (joint rate servo), pivs_velocity closed loop "
+                  "(max|x_b| %.3f mm, max tip error %.3f mm, %zu torque-limited periods)",
+                  velocity_loop->max_abs_base_x_m * 1e3, velocity_loop->max_tip_error_m * 1e3,
+                  velocity_loop->limited_periods);
+    print_row("2b plant step_velocity", velocity_loop->step_us, 1, "us", note);
+  }
+  auto print_work = [](const char* part, const PlantWork& w) {
+    std::printf("  %-26s %9s %10.1f realizations/period (max %lld), %.2f integrator steps/period, %lld rejected, "
+                "%llu heap allocations\n",
+                part, "", w.realizations_per_period, static_cast<long long>(w.max_realizations), w.steps_per_period,
+                static_cast<long long>(w.rejected_steps), static_cast<unsigned long long>(w.allocations));
+  };
+  if (loop && options.wants("plant")) print_work("  step work", loop->work);
+  if (velocity_loop) print_work("  step_velocity work", velocity_loop->work);
   if (law) {
     std::snprintf(note, sizeof note, "pivs_torque over %zu scenario states; clock reads ~%.0f ns included",
                   law->distinct_states, law->timer_overhead_ns);
@@ -512,6 +630,11 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (loop && options.wants("plant"))
     target("plant step ~" + fixed(kPlantReferenceUs, 0, " us") + " (reference)", fixed(loop->step_us.median, 2, " us"),
            fixed(100.0 * (loop->step_us.median / kPlantReferenceUs - 1.0), 0, "% vs reference"));
+  if (velocity_loop) {
+    const double budget_us = kVelocityStepShare * model.control_period_s * 1e6;
+    target("step_velocity p99 <= " + fixed(budget_us, 0, " us") + " (30 % of the period)",
+           fixed(velocity_loop->step_us.p99, 1, " us"), verdict(velocity_loop->step_us.p99 <= budget_us));
+  }
 
   if (!every_law.empty()) {
     std::printf("\n  every law through compute_command (%ld calls each over the scenario's states)\n", options.law_calls);

@@ -238,6 +238,11 @@ model::Vec3 SimbodyPlant::step_velocity(const model::Vec3& dq_ref_rad_s, double 
 
 bool SimbodyPlant::last_torque_limited() const { return impl_->last_limited; }
 
+SimbodyPlant::IntegratorCounts SimbodyPlant::integrator_counts() const {
+  const SimTK::Integrator& integrator = *impl_->integrator;
+  return {integrator.getNumStepsTaken(), integrator.getNumStepsAttempted(), integrator.getNumRealizations()};
+}
+
 model::Mat4 SimbodyPlant::mass_matrix() const {
   SimTK::Matrix M;
   impl_->matter.calcM(impl_->realized(SimTK::Stage::Position), M);

@@ -4,6 +4,7 @@
 // library's z = [x_b, q1, q2, q3]. Torques are held constant over each step (ZOH); velocity-mode
 // steps run the joint rate servo below at its own sample rate.
 // Simbody stays behind the pimpl: its headers must be compiled without NDEBUG.
+#include <cstdint>
 #include <memory>
 
 #include "trep/model/model.hpp"
@@ -73,6 +74,14 @@ class SimbodyPlant {
   // steps; reset() and a torque step() clear it. Throws std::invalid_argument on non-finite dq_ref,
   // dt_s <= 0, or no servo rate configured / dt_s not a whole number of servo samples.
   model::Vec3 step_velocity(const model::Vec3& dq_ref_rad_s, double dt_s);
+
+  // The integrator's work since the last reset(), for benchmarks and tests.
+  struct IntegratorCounts {
+    std::int64_t steps_taken = 0;
+    std::int64_t steps_attempted = 0;
+    std::int64_t realizations = 0;
+  };
+  IntegratorCounts integrator_counts() const;
 
   // Simbody's own computations at the current state, to cross-check the analytic model.
   model::Mat4 mass_matrix() const;   // order [x_b, q1, q2, q3]
