@@ -36,12 +36,11 @@ controller:
 controller_velocity:           # resolved velocity PIVS, paper (25)-(26); model.md's velocity section
   K_p: 50.0                    # [1/s]
   b_b: 20000.0                 # [1/(m^3 s)], same sign convention as controller.b_b
-velocity_servo:                # plant-side joint rate PI for velocity-mode commands, torque-limited
+velocity_servo:                # plant-side continuous-time joint rate PI for velocity-mode commands, torque-limited
   # Slowest coupled mode of H_m^-1 diag(kp) >= 30 Hz at q0 and the final posture (10x the base mode),
-  # per-joint step time constant ~1 ms; the fastest mode (~1.2e4 1/s) stays stable at rate_hz.
+  # per-joint step time constant ~1 ms; the fastest mode (~1.2e4 1/s) sets the integrator's step.
   kp_n_m_s_rad: [84.0, 17.0, 11.0]
   ki_n_m_rad: [840.0, 170.0, 110.0]   # integral corner 10 1/s, well below the bandwidth
-  rate_hz: 10000.0             # servo sample rate, ZOH torque in between
 controller_scvs:               # SCVS, paper (12)-(16), rows ordered J_vs' = [J_y; J_x; H_bm]
   G_b_kg_s: 100.0              # active damper H_bm q'' = G_b x_b'
   det_switch_kg_m3: 1.0e-3     # below this |det J_vs| b_m, b_b switch to the constants

@@ -79,16 +79,11 @@ TrepModel load_model(const std::string& path) {
   m.velocity_gains.b_b = velocity["b_b"].as_double();
 
   const config::Node servo = root["velocity_servo"];
-  servo.expect_only({"kp_n_m_s_rad", "ki_n_m_rad", "rate_hz"});
+  servo.expect_only({"kp_n_m_s_rad", "ki_n_m_rad"});
   m.velocity_servo.kp_n_m_s_rad = vec3(servo["kp_n_m_s_rad"]);
   m.velocity_servo.ki_n_m_rad = vec3(servo["ki_n_m_rad"]);
   if ((m.velocity_servo.kp_n_m_s_rad.array() <= 0).any()) servo["kp_n_m_s_rad"].fail("must be > 0");
   if ((m.velocity_servo.ki_n_m_rad.array() < 0).any()) servo["ki_n_m_rad"].fail("must be >= 0");
-  m.velocity_servo.rate_hz = servo["rate_hz"].as_positive();
-  // The servo samples an integer number of times per control period.
-  const double samples_per_period = m.velocity_servo.rate_hz * m.control_period_s;
-  if (samples_per_period < 1 || std::abs(samples_per_period - std::round(samples_per_period)) > 1e-9)
-    servo["rate_hz"].fail("must be an integer multiple of 1 / scenario.control_period_s");
 
   const config::Node scvs = root["controller_scvs"];
   scvs.expect_only({"G_b_kg_s", "det_switch_kg_m3", "b_m_near_1_kg_m3", "b_b_near_1_kg_m3"});

@@ -23,6 +23,8 @@ constexpr double kCartInertiaKgM2 = 1e-2;
 constexpr double kLinkAxialInertiaKgM2 = 1e-6;
 // stepTo() normally lands on the boundary in one call; more means the integrator is stuck.
 constexpr int kMaxStepCallsPerPeriod = 1000;
+// A step cap of exactly dt / n can leave a sliver for an (n+1)-th step after rounding.
+constexpr double kServoStepCapSlack = 1.002;
 
 SimTK::Body::Rigid link_body(const model::LinkParams& link) {
   const SimTK::Vec3 com(link.com_m, 0, 0);
@@ -40,31 +42,92 @@ SimTK::Body::Rigid cart_body(double mass_kg) {
 JointRateServo::JointRateServo(const model::VelocityServoGains& gains, const model::Vec3& tau_limit_nm)
     : gains_(gains), tau_limit_nm_(tau_limit_nm) {}
 
-int JointRateServo::samples_per_period(double dt_s) const {
-  const double samples = gains_.rate_hz * dt_s;
-  const double rounded = std::round(samples);
-  if (!(rounded >= 1) || std::abs(samples - rounded) > 1e-9)
-    throw std::invalid_argument("JointRateServo: rate_hz " + std::to_string(gains_.rate_hz) + " times dt " +
-                                std::to_string(dt_s) + " s is not a positive whole number of samples");
-  return static_cast<int>(rounded);
-}
-
-model::Vec3 JointRateServo::update(const model::Vec3& dq_ref_rad_s, const model::Vec3& dq_rad_s, double h_s) {
-  const model::Vec3 error = dq_ref_rad_s - dq_rad_s;
-  const model::Vec3 integral = integral_rad_ + h_s * error;
-  model::Vec3 tau = gains_.kp_n_m_s_rad.cwiseProduct(error) + gains_.ki_n_m_rad.cwiseProduct(integral);
+void JointRateServo::end_period(const model::Vec3& error_integral_rad, const model::Vec3& clipped_excess_n_m_s) {
   last_limited_ = false;
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(tau[i]) > tau_limit_nm_[i]) {
-      const bool winds_up = error[i] * tau[i] > 0;  // integrating would push further into the limit
-      tau[i] = std::copysign(tau_limit_nm_[i], tau[i]);
+    if (clipped_excess_n_m_s[i] != 0) {
       last_limited_ = true;
-      if (winds_up) continue;
+      // The excess has the sign of the limit hit: integrating an error of that sign winds up.
+      if (clipped_excess_n_m_s[i] * error_integral_rad[i] > 0) continue;
     }
-    integral_rad_[i] = integral[i];
+    integral_rad_[i] += error_integral_rad[i];
   }
-  return tau;
 }
+
+namespace {
+
+// The servo's parameters for the current period, held in the State: setting them invalidates
+// Stage::Dynamics, so the forces are re-evaluated.
+struct ServoPeriod {
+  bool active = false;
+  double t0_s = 0;
+  double inv_dt_1_s = 0;  // the Z rates are scaled to period averages, so the error control sees N m
+  model::Vec3 dq_ref_rad_s = model::Vec3::Zero();
+  model::Vec3 integral0_rad = model::Vec3::Zero();  // I at t0_s
+  model::Vec3 q0_rad = model::Vec3::Zero();         // joint angles at t0_s
+};
+
+// Z variables of the servo force, integrated with the arm over each period from 0 (divided by the
+// period, so they end as period averages).
+constexpr int kZTorque = 0;     // [3] average applied servo torque [N m]
+constexpr int kZExcess = 3;     // [3] average (unclipped - applied) torque [N m]; exactly 0 unless clipped
+constexpr int kNumServoZ = 6;
+
+// The joint rate servo as a force element on the three pins: tau(t) = clip(kp e + ki I) with
+// e = q'_ref - q' and I(t) = I_0 + q'_ref (t - t0) - (q - q0), exact for the period's constant
+// q'_ref, so the integral needs no state of its own. Inactive (no force, zero Z rates) in torque mode.
+class ServoForce : public SimTK::Force::Custom::Implementation {
+ public:
+  ServoForce(const SimTK::GeneralForceSubsystem& forces, const JointRateServo& servo) : forces_(forces), servo_(servo) {}
+
+  void realizeTopology(SimTK::State& s) const override {
+    const SimTK::SubsystemIndex subsystem = forces_.getMySubsystemIndex();
+    z_ = s.allocateZ(subsystem, SimTK::Vector(kNumServoZ, 0.0));
+    period_ = s.allocateDiscreteVariable(subsystem, SimTK::Stage::Dynamics, new SimTK::Value<ServoPeriod>());
+  }
+
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&, SimTK::Vector_<SimTK::Vec3>&,
+                 SimTK::Vector& mobility_forces) const override {
+    SimTK::Vector& zdot = s.updZDot(forces_.getMySubsystemIndex());
+    const ServoPeriod& p = period(s);
+    if (!p.active) {
+      for (int i = 0; i < kNumServoZ; ++i) zdot[z_ + i] = 0;
+      return;
+    }
+    const SimTK::Vector& q = s.getQ();
+    const SimTK::Vector& u = s.getU();
+    const model::Vec3 q_rad(q[1], q[2], q[3]);
+    const model::Vec3 error_rad_s = p.dq_ref_rad_s - model::Vec3(u[1], u[2], u[3]);
+    const model::Vec3 integral_rad = p.integral0_rad + p.dq_ref_rad_s * (s.getTime() - p.t0_s) - (q_rad - p.q0_rad);
+    const model::Vec3 unclipped_nm = servo_.unclipped_torque(error_rad_s, integral_rad);
+    const model::Vec3 tau_nm = servo_.clip(unclipped_nm);
+    for (int i = 0; i < 3; ++i) {
+      mobility_forces[i + 1] += tau_nm[i];
+      zdot[z_ + kZTorque + i] = tau_nm[i] * p.inv_dt_1_s;
+      zdot[z_ + kZExcess + i] = (unclipped_nm[i] - tau_nm[i]) * p.inv_dt_1_s;
+    }
+  }
+
+  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }  // an actuator, not a spring
+
+  const ServoPeriod& period(const SimTK::State& s) const {
+    return SimTK::Value<ServoPeriod>::downcast(s.getDiscreteVariable(forces_.getMySubsystemIndex(), period_)).get();
+  }
+  ServoPeriod& upd_period(SimTK::State& s) const {
+    return SimTK::Value<ServoPeriod>::updDowncast(s.updDiscreteVariable(forces_.getMySubsystemIndex(), period_)).upd();
+  }
+  // Servo Z values of this subsystem (offset by z_index()).
+  SimTK::ZIndex z_index() const { return z_; }
+
+ private:
+  const SimTK::GeneralForceSubsystem& forces_;
+  const JointRateServo& servo_;
+  // Allocated once at topology time.
+  mutable SimTK::ZIndex z_;
+  mutable SimTK::DiscreteVariableIndex period_;
+};
+
+}  // namespace
 
 struct SimbodyPlant::Impl {
   Impl(const model::ModelParams& p, const PlantOptions& o);
@@ -76,6 +139,11 @@ struct SimbodyPlant::Impl {
   }
   // Holds tau_nm on the joints and integrates exactly to t_next_s.
   void advance(const model::Vec3& tau_nm, double t_next_s);
+  // Integrates exactly to t_next_s with whatever forces the state now holds.
+  void integrate_to(double t_next_s);
+  // Makes `next` the integrator, starting from the current state changed by `prepare`.
+  template <class Prepare>
+  void switch_to(SimTK::Integrator& next, Prepare prepare);
 
   model::ModelParams params;
   PlantOptions options;
@@ -85,24 +153,47 @@ struct SimbodyPlant::Impl {
   SimTK::Force::DiscreteForces held_forces;
   SimTK::MobilizedBody::Slider cart;
   std::array<SimTK::MobilizedBody::Pin, 3> links;
-  std::unique_ptr<SimTK::Integrator> integrator;
+  // Torque mode keeps its integrator and step history untouched by velocity mode; velocity mode
+  // has its own, with its own error tolerance and step cap (PlantOptions).
+  std::unique_ptr<SimTK::Integrator> torque_integrator;
+  std::unique_ptr<SimTK::Integrator> servo_integrator;
+  SimTK::Integrator* integrator = nullptr;  // the one holding the current state
+  IntegratorCounts counts;
   JointRateServo servo;
+  const ServoForce* servo_force = nullptr;  // owned by the force subsystem
+  SimTK::Vector held_tau;                   // [x_b, q1, q2, q3] generalized forces for DiscreteForces
   bool last_limited = false;
 };
 
 void SimbodyPlant::Impl::advance(const model::Vec3& tau_nm, double t_next_s) {
   SimTK::State& s = integrator->updAdvancedState();
-  SimTK::Vector f(kNumMobilities, 0.0);
-  for (int i = 0; i < 3; ++i) f[i + 1] = tau_nm[i];
-  held_forces.setAllMobilityForces(s, f);
-  // Only a discrete force changed: keep the step-size history (much cheaper than initialize()).
+  for (int i = 0; i < 3; ++i) held_tau[i + 1] = tau_nm[i];
+  held_forces.setAllMobilityForces(s, held_tau);
+  integrate_to(t_next_s);
+}
+
+void SimbodyPlant::Impl::integrate_to(double t_next_s) {
+  const std::int64_t steps0 = integrator->getNumStepsTaken(), attempts0 = integrator->getNumStepsAttempted(),
+                     realizations0 = integrator->getNumRealizations();
+  // Only discrete forces or Z changed: keep the step-size history (much cheaper than initialize()).
   integrator->reinitialize(SimTK::Stage::Dynamics, false);
   // The scheduled event time makes the integrator stop exactly on the boundary, not interpolate.
   for (int calls = 0; integrator->getAdvancedTime() < t_next_s; ++calls) {
     if (calls == kMaxStepCallsPerPeriod)
-      throw std::runtime_error("SimbodyPlant::step: integrator did not reach t = " + std::to_string(t_next_s));
+      throw std::runtime_error("SimbodyPlant: integrator did not reach t = " + std::to_string(t_next_s));
     integrator->stepTo(t_next_s, t_next_s);
   }
+  counts.steps_taken += integrator->getNumStepsTaken() - steps0;
+  counts.steps_attempted += integrator->getNumStepsAttempted() - attempts0;
+  counts.realizations += integrator->getNumRealizations() - realizations0;
+}
+
+template <class Prepare>
+void SimbodyPlant::Impl::switch_to(SimTK::Integrator& next, Prepare prepare) {
+  SimTK::State s = integrator->getState();
+  prepare(s);
+  next.initialize(s);
+  integrator = &next;
 }
 
 SimbodyPlant::Impl::Impl(const model::ModelParams& p, const PlantOptions& o)
@@ -111,7 +202,8 @@ SimbodyPlant::Impl::Impl(const model::ModelParams& p, const PlantOptions& o)
       matter(system),
       forces(system),
       held_forces(forces, matter),
-      cart(matter.Ground(), SimTK::Transform(), cart_body(p.cart_mass_kg), SimTK::Transform()) {
+      cart(matter.Ground(), SimTK::Transform(), cart_body(p.cart_mass_kg), SimTK::Transform()),
+      held_tau(kNumMobilities, 0.0) {
   // Slider: translation along the common X; Pin: rotation about the common Z (CCW positive).
   SimTK::MobilizedBody parent = cart;
   SimTK::Vec3 joint_in_parent(0);
@@ -130,6 +222,13 @@ SimbodyPlant::Impl::Impl(const model::ModelParams& p, const PlantOptions& o)
     for (int i = 0; i < 3; ++i)
       SimTK::Force::MobilityLinearDamper(forces, links[i], SimTK::MobilizerUIndex(0), p.joint_friction_n_m_s[i]);
 
+  const double no_limit = std::numeric_limits<double>::infinity();
+  servo = JointRateServo(o.velocity_servo, o.torque_limits ? p.limits.tau_nm : model::Vec3::Constant(no_limit));
+  // Added last: the torque-mode force sum is the same as without it (it adds nothing there).
+  auto* servo_impl = new ServoForce(forces, servo);
+  SimTK::Force::Custom(forces, servo_impl);
+  servo_force = servo_impl;
+
   system.realizeTopology();
   SimTK::State s = system.getDefaultState();
   system.realizeModel(s);
@@ -141,11 +240,14 @@ SimbodyPlant::Impl::Impl(const model::ModelParams& p, const PlantOptions& o)
     if (links[i].getFirstUIndex(s) != i + 1 || links[i].getFirstQIndex(s) != i + 1)
       throw std::logic_error("SimbodyPlant: unexpected mobility layout");
 
-  const double no_limit = std::numeric_limits<double>::infinity();
-  servo = JointRateServo(o.velocity_servo, o.torque_limits ? p.limits.tau_nm : model::Vec3::Constant(no_limit));
-  integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
-  integrator->setAccuracy(o.integrator_accuracy);
-  integrator->initialize(s);
+  if (!(o.servo_integrator_accuracy > 0) || o.servo_min_steps_per_period < 1)
+    throw std::invalid_argument("SimbodyPlant: servo_integrator_accuracy must be > 0 and servo_min_steps_per_period >= 1");
+  torque_integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+  torque_integrator->setAccuracy(o.integrator_accuracy);
+  torque_integrator->initialize(s);
+  servo_integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+  servo_integrator->setAccuracy(o.servo_integrator_accuracy);
+  integrator = torque_integrator.get();
 }
 
 SimbodyPlant::SimbodyPlant(const model::ModelParams& params, const PlantOptions& options)
@@ -167,7 +269,9 @@ void SimbodyPlant::reset(const model::RobotState& initial, double t0_s) {
   if (m.options.lock_joints)
     for (const auto& link : m.links) link.lock(s, SimTK::Motion::Position);
   m.held_forces.setAllMobilityForces(s, SimTK::Vector(kNumMobilities, 0.0));
-  m.integrator->initialize(s);
+  m.held_tau = 0;
+  m.torque_integrator->initialize(s);
+  m.integrator = m.torque_integrator.get();
   m.servo.reset();
   m.last_limited = false;
 }
@@ -213,6 +317,8 @@ model::Vec3 SimbodyPlant::step(const model::Vec3& tau_nm, double dt_s) {
   }
 
   m.servo.reset();  // the controller drives the torques now: a later velocity mode starts afresh
+  if (m.integrator != m.torque_integrator.get())
+    m.switch_to(*m.torque_integrator, [&](SimTK::State& s) { m.servo_force->upd_period(s).active = false; });
   m.advance(applied, m.integrator->getAdvancedTime() + dt_s);
   return applied;
 }
@@ -221,27 +327,48 @@ model::Vec3 SimbodyPlant::step_velocity(const model::Vec3& dq_ref_rad_s, double 
   Impl& m = *impl_;
   if (!dq_ref_rad_s.allFinite()) throw std::invalid_argument("SimbodyPlant::step_velocity: non-finite dq_ref");
   if (!(dt_s > 0) || !std::isfinite(dt_s)) throw std::invalid_argument("SimbodyPlant::step_velocity: dt_s must be > 0");
-  const int samples = m.servo.samples_per_period(dt_s);
-  const double t0_s = m.integrator->getAdvancedTime();
-  model::Vec3 tau_sum = model::Vec3::Zero();
-  m.last_limited = false;
-  for (int k = 1; k <= samples; ++k) {
-    const SimTK::Vector& u = m.integrator->getAdvancedState().getU();
-    const model::Vec3 tau = m.servo.update(dq_ref_rad_s, model::Vec3(u[1], u[2], u[3]), dt_s / samples);
-    m.last_limited = m.last_limited || m.servo.last_limited();
-    tau_sum += tau;
-    // The last sample ends exactly where a torque step of dt_s would.
-    m.advance(tau, k == samples ? t0_s + dt_s : t0_s + dt_s * k / samples);
+  if (!m.servo.configured())
+    throw std::invalid_argument("SimbodyPlant::step_velocity: no velocity servo configured (PlantOptions::velocity_servo)");
+
+  // Taken into account when the integrator is initialised and after each step (dt_s rarely changes).
+  m.servo_integrator->setMaximumStepSize(kServoStepCapSlack * dt_s / m.options.servo_min_steps_per_period);
+  if (m.integrator != m.servo_integrator.get()) {
+    // Entering velocity mode: the servo replaces the held torque.
+    m.switch_to(*m.servo_integrator, [&](SimTK::State& s) {
+      for (int i = 0; i < 3; ++i) m.held_tau[i + 1] = 0;
+      m.held_forces.setAllMobilityForces(s, m.held_tau);
+    });
   }
-  return tau_sum / samples;
+  SimTK::State& s = m.integrator->updAdvancedState();
+  const SimTK::SubsystemIndex forces = m.forces.getMySubsystemIndex();
+  const SimTK::ZIndex z = m.servo_force->z_index();
+  const double t0_s = s.getTime();
+  const model::Vec3 q0_rad(s.getQ()[1], s.getQ()[2], s.getQ()[3]);
+  ServoPeriod& period = m.servo_force->upd_period(s);
+  period.active = true;
+  period.t0_s = t0_s;
+  period.inv_dt_1_s = 1 / dt_s;
+  period.dq_ref_rad_s = dq_ref_rad_s;
+  period.integral0_rad = m.servo.integral_rad();
+  period.q0_rad = q0_rad;
+  SimTK::Vector& z_values = s.updZ(forces);
+  for (int i = 0; i < kNumServoZ; ++i) z_values[z + i] = 0;
+
+  m.integrate_to(t0_s + dt_s);
+
+  const SimTK::State& end = m.integrator->getAdvancedState();
+  const SimTK::Vector& z_end = end.getZ(forces);
+  const model::Vec3 q1_rad(end.getQ()[1], end.getQ()[2], end.getQ()[3]);
+  const model::Vec3 tau_average_nm(z_end[z + kZTorque], z_end[z + kZTorque + 1], z_end[z + kZTorque + 2]);
+  const model::Vec3 excess_average_nm(z_end[z + kZExcess], z_end[z + kZExcess + 1], z_end[z + kZExcess + 2]);
+  m.servo.end_period(dq_ref_rad_s * dt_s - (q1_rad - q0_rad), excess_average_nm * dt_s);
+  m.last_limited = m.servo.last_limited();
+  return tau_average_nm;
 }
 
 bool SimbodyPlant::last_torque_limited() const { return impl_->last_limited; }
 
-SimbodyPlant::IntegratorCounts SimbodyPlant::integrator_counts() const {
-  const SimTK::Integrator& integrator = *impl_->integrator;
-  return {integrator.getNumStepsTaken(), integrator.getNumStepsAttempted(), integrator.getNumRealizations()};
-}
+SimbodyPlant::IntegratorCounts SimbodyPlant::integrator_counts() const { return impl_->counts; }
 
 model::Mat4 SimbodyPlant::mass_matrix() const {
   SimTK::Matrix M;

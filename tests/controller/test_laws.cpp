@@ -175,7 +175,7 @@ TEST(LawParamsFromModel, CarriesTheModelFileGainsAndNoFrictionModel) {
   EXPECT_GT(p.scvs.det_switch_kg_m3, 0.0);
   EXPECT_GT(p.pivs_sr.gains.k_n_1_s, 0.0);
   EXPECT_FALSE(p.friction.valid);  // identified later, never the plant's own value
-  EXPECT_GT(trep_model().velocity_servo.rate_hz, 0.0);
+  EXPECT_TRUE(trep_model().velocity_servo.configured());
 }
 
 TEST(LawParamsFromModel, BadNewKeysNameTheKey) {
@@ -197,7 +197,10 @@ TEST(LawParamsFromModel, BadNewKeysNameTheKey) {
     }
   };
   expect_error("  K_p: 50.0", "  K_p: .nan", "controller_velocity.K_p: expected a finite number");
-  expect_error("rate_hz: 10000.0", "rate_hz: 1500.0", "velocity_servo.rate_hz: must be an integer multiple");
+  // The servo is continuous: its former sample rate is no longer a key.
+  expect_error("  kp_n_m_s_rad:", "  rate_hz: 10000.0\n  kp_n_m_s_rad:", "velocity_servo.rate_hz: unknown key");
+  expect_error("ki_n_m_rad: [840.0, 170.0, 110.0]", "ki_n_m_rad: [840.0, -1.0, 110.0]",
+               "velocity_servo.ki_n_m_rad: must be >= 0");
   expect_error("kp_n_m_s_rad: [84.0, 17.0, 11.0]", "kp_n_m_s_rad: [84.0, 0.0, 11.0]",
                "velocity_servo.kp_n_m_s_rad: must be > 0");
   expect_error("  k_n_1_s:", "  k_n:", "controller_pivs_sr.k_n: unknown key");

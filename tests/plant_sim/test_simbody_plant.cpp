@@ -214,6 +214,35 @@ TEST(SimbodyPlant, RejectsInvalidStepArguments) {
   EXPECT_EQ(plant.time_s(), 0.0);
 }
 
+namespace {
+// The torque path must not change at all with the velocity servo (the torque laws' metrics stay
+// bit-identical): 500 periods from this state, recorded with the plant before the servo became a
+// force element (Debian 12's Simbody 3.7, this build's flags).
+RobotState golden_start() {
+  RobotState s = model().initial_state;
+  s.base_x_m = 0.002;
+  s.dq = {0.3, -0.2, 0.1};
+  return s;
+}
+Vec3 golden_command(int k) { return {0.8 * std::sin(0.013 * k), -0.3 + 0.001 * k, 0.2 * std::cos(0.021 * k)}; }
+constexpr int kGoldenPeriods = 500;
+}  // namespace
+
+TEST(SimbodyPlant, TorqueStepsAreBitIdenticalToThePlantBeforeTheServoForce) {
+  PlantOptions o;
+  o.velocity_servo = model().velocity_servo;  // configured, but never used here
+  SimbodyPlant plant(params(), o);
+  plant.reset(golden_start());
+  for (int k = 0; k < kGoldenPeriods; ++k) plant.step(golden_command(k), kPeriodS);
+  const RobotState r = plant.state();
+  EXPECT_EQ(plant.time_s(), 0x1.0000000000003p-1);
+  EXPECT_EQ(r.base_x_m, 0x1.1275e17144ffbp-8);
+  EXPECT_EQ(r.base_dx_m_s, 0x1.cc98f71d0a8dfp-6);
+  EXPECT_EQ(r.q, Vec3(0x1.798ff7a6c0de7p+1, -0x1.49b341bc7e301p+1, 0x1.bb583c0875912p+0));
+  EXPECT_EQ(r.dq, Vec3(0x1.07ffd1c876dcap-1, 0x1.1b0e357dee71p+0, -0x1.9556f4473029ep+0));
+  EXPECT_EQ(plant.base_acceleration_m_s2(), -0x1.91a5c39249218p+0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Velocity mode: the joint rate servo
 
@@ -250,6 +279,34 @@ TEST(SimbodyPlantVelocityServo, StepResponseIsTenTimesFasterThanTheBaseMode) {
   }
 }
 
+TEST(SimbodyPlantVelocityServo, IntegralRemovesTheSteadyStateRateError) {
+  // A constant rate against the joint friction and the loads of the moving arm (the base rings at
+  // 3 Hz): the P part alone lags by load / kp on average; the integral takes the mean error to what
+  // the slowly changing loads leave. Mean over the second second, from the joint angles:
+  // q'_ref - (q(2 s) - q(1 s)) / 1 s.
+  const Vec3 ref(0.3, -0.2, 0.25);
+  constexpr int kPeriodsPerSecond = 1000;
+  constexpr double kPiMeanErrorRadS = 1.5e-4;   // measured 6e-5 (the integral follows the posture's loads)
+  constexpr double kPOnlyMeanErrorRadS = 5e-4;  // measured 1.2e-3 (joint 3's friction alone: 1.1e-3)
+  auto mean_error = [&](const PlantOptions& options) {
+    SimbodyPlant plant(params(), options);
+    plant.reset(model().initial_state);
+    for (int k = 0; k < kPeriodsPerSecond; ++k) plant.step_velocity(ref, kPeriodS);
+    const Vec3 q1 = plant.state().q;
+    for (int k = 0; k < kPeriodsPerSecond; ++k) plant.step_velocity(ref, kPeriodS);
+    EXPECT_FALSE(plant.last_torque_limited());
+    const double e = (ref - (plant.state().q - q1) / (kPeriodsPerSecond * kPeriodS)).cwiseAbs().maxCoeff();
+    return e;
+  };
+  const double pi_error = mean_error(with_servo());
+  EXPECT_LT(pi_error, kPiMeanErrorRadS);
+  PlantOptions p_only = with_servo();
+  p_only.velocity_servo.ki_n_m_rad.setZero();
+  const double p_error = mean_error(p_only);
+  EXPECT_GT(p_error, kPOnlyMeanErrorRadS);
+  EXPECT_GT(p_error, 10 * pi_error);
+}
+
 TEST(SimbodyPlantVelocityServo, TorqueIsLimitedWithoutWindup) {
   SimbodyPlant plant(params(), with_servo());
   plant.reset(model().initial_state);
@@ -257,15 +314,44 @@ TEST(SimbodyPlantVelocityServo, TorqueIsLimitedWithoutWindup) {
   const Vec3 tau = plant.step_velocity(ref, kPeriodS);
   EXPECT_TRUE(plant.last_torque_limited());
   EXPECT_TRUE((tau.cwiseAbs().array() <= params().limits.tau_nm.array()).all());
-  // Anti-windup: once there, the rates do not overshoot much although the torque sat at its limit.
+  EXPECT_NEAR(std::abs(tau[0]), params().limits.tau_nm[0], 1e-12);  // clipped the whole period
+  // Anti-windup: once there, the rates do not overshoot much although the torque sat at its limit
+  // for tens of periods (with the error integrated meanwhile, the rates overshoot by ~23 %).
   constexpr double kMaxOvershoot = 0.1;
   double max_ratio = 0;
+  bool left_the_limit = false;
   for (int k = 0; k < 300; ++k) {
     plant.step_velocity(ref, kPeriodS);
+    left_the_limit = left_the_limit || !plant.last_torque_limited();
     max_ratio = std::max(max_ratio, (plant.state().dq.cwiseQuotient(ref)).maxCoeff());
   }
+  EXPECT_TRUE(left_the_limit);
   EXPECT_LT(max_ratio, 1 + kMaxOvershoot);
   EXPECT_NEAR(plant.state().dq[0], ref[0], 0.02 * std::abs(ref[0]));
+}
+
+TEST(SimbodyPlantVelocityServo, IntegralPersistsOverVelocityStepsAndTorqueStepsAndResetClearIt) {
+  const Vec3 ref(0.3, -0.2, 0.25);
+  SimbodyPlant plant(params(), with_servo());
+  plant.reset(model().initial_state);
+  for (int k = 0; k < 300; ++k) plant.step_velocity(ref, kPeriodS);
+  const RobotState s = plant.state();
+  const Vec3 tau_kept = plant.step_velocity(ref, kPeriodS);
+
+  // The same state without the integral (reset()) answers with a different torque: the integral
+  // had built up against the friction.
+  SimbodyPlant fresh(params(), with_servo());
+  fresh.reset(s, 0.3);
+  const Vec3 tau_fresh = fresh.step_velocity(ref, kPeriodS);
+  constexpr double kIntegralTorqueNm = 1e-3;  // the integral holds ~0.01 N m (friction at these rates)
+  EXPECT_GT((tau_kept - tau_fresh).cwiseAbs().maxCoeff(), kIntegralTorqueNm);
+
+  // A torque step clears it: afterwards the plant behaves like one reset to the same state.
+  plant.step(tau_kept, kPeriodS);
+  SimbodyPlant after_reset(params(), with_servo());
+  after_reset.reset(plant.state(), plant.time_s());
+  EXPECT_EQ(plant.step_velocity(ref, kPeriodS), after_reset.step_velocity(ref, kPeriodS));
+  EXPECT_EQ(plant.state().dq, after_reset.state().dq);
 }
 
 TEST(SimbodyPlantVelocityServo, StepsEndExactlyOnPeriodBoundariesAndRejectBadArguments) {
@@ -277,19 +363,36 @@ TEST(SimbodyPlantVelocityServo, StepsEndExactlyOnPeriodBoundariesAndRejectBadArg
     t_s += kPeriodS;
     ASSERT_EQ(plant.time_s(), t_s);
   }
+  // Any period works (the servo is continuous).
+  plant.step_velocity(Vec3(0.1, -0.1, 0.2), 0.37e-3);
+  t_s += 0.37e-3;
+  ASSERT_EQ(plant.time_s(), t_s);
+  const RobotState before = plant.state();
   EXPECT_THROW(plant.step_velocity(Vec3(NAN, 0, 0), kPeriodS), std::invalid_argument);
+  EXPECT_THROW(plant.step_velocity(Vec3(0, INFINITY, 0), kPeriodS), std::invalid_argument);
   EXPECT_THROW(plant.step_velocity(Vec3::Zero(), 0.0), std::invalid_argument);
-  EXPECT_THROW(plant.step_velocity(Vec3::Zero(), 0.25e-4), std::invalid_argument);  // not whole servo samples
+  EXPECT_THROW(plant.step_velocity(Vec3::Zero(), NAN), std::invalid_argument);
   EXPECT_EQ(plant.time_s(), t_s);
+  EXPECT_EQ(plant.state().dq, before.dq);
   SimbodyPlant no_servo(params(), PlantOptions{});
   no_servo.reset(model().initial_state);
   EXPECT_THROW(no_servo.step_velocity(Vec3::Zero(), kPeriodS), std::invalid_argument);
+  PlantOptions bad = with_servo();
+  bad.servo_min_steps_per_period = 0;
+  EXPECT_THROW(SimbodyPlant(params(), bad), std::invalid_argument);
 }
 
 TEST(SimbodyPlantVelocityServo, MatchesTheAnalyticPlantInVelocityMode) {
-  // Same servo object type on both plants: the trajectories agree to the integrators' accuracy.
-  constexpr double kStateTolerance = 1e-9;   // [m, rad, m/s, rad/s] after 0.3 s (measured ~1e-14)
-  constexpr double kTorqueTolerance = 1e-9;  // [N m] per period (measured ~4e-13)
+  // The same continuous law integrated independently: Simbody with the closed-form integral inside
+  // its error-controlled integrator, the analytic plant by fixed-step RK4 with the integral as a state.
+  // Both clip and run the same period-end anti-windup; the reference clips joint 1 for a while.
+  constexpr double kPositionTolerance = 1e-7;  // [m, rad] after 0.5 s (measured 6e-9)
+  constexpr double kRateTolerance = 2e-6;      // [m/s, rad/s] (measured 5e-7: the fast servo mode's residue)
+  constexpr double kBaseAccelerationTolerance = 1e-4;  // [m/s^2] (measured 3e-5)
+  // Period-average torque [N m]: the clipping on/off kinks are where both integrators are least
+  // accurate (Simbody's tolerance is servo_integrator_accuracy there).
+  constexpr double kTorqueTolerance = 5e-4;      // any period (measured 2.2e-4 at a clipping onset)
+  constexpr double kMeanTorqueTolerance = 2e-5;  // over all periods (measured ~4e-6)
   SimbodyPlant plant(params(), with_servo());
   RobotState s0 = model().initial_state;
   s0.base_x_m = 0.002;
@@ -298,15 +401,48 @@ TEST(SimbodyPlantVelocityServo, MatchesTheAnalyticPlantInVelocityMode) {
   analytic.params = params();
   analytic.state = s0;
   analytic.set_velocity_servo(model().velocity_servo);
-  for (int k = 0; k < 300; ++k) {
-    const Vec3 ref(0.5 * std::sin(0.02 * k), -0.4 * std::cos(0.03 * k), 0.3);
+  int limited_periods = 0;
+  double sum_diff_nm = 0;
+  constexpr int kPeriods = 500;
+  for (int k = 0; k < kPeriods; ++k) {
+    Vec3 ref(0.5 * std::sin(0.02 * k), -0.4 * std::cos(0.03 * k), 0.3);
+    if (k >= 100 && k < 130) ref[0] = 3.0;  // beyond what joint 1's torque limit reaches in 30 ms
     const Vec3 tau_sim = plant.step_velocity(ref, kPeriodS);
     const Vec3 tau_analytic = analytic.step_velocity(ref, kPeriodS);
-    ASSERT_LT((tau_sim - tau_analytic).cwiseAbs().maxCoeff(), kTorqueTolerance) << "k " << k;
+    const double diff_nm = (tau_sim - tau_analytic).cwiseAbs().maxCoeff();
+    ASSERT_LT(diff_nm, kTorqueTolerance) << "k " << k;
+    sum_diff_nm += diff_nm;
+    ASSERT_EQ(plant.last_torque_limited(), analytic.servo.last_limited()) << "k " << k;
+    limited_periods += plant.last_torque_limited();
   }
+  EXPECT_GT(limited_periods, 10);
+  EXPECT_LT(sum_diff_nm / kPeriods, kMeanTorqueTolerance);
   const RobotState a = analytic.state, b = plant.state();
-  EXPECT_NEAR(a.base_x_m, b.base_x_m, kStateTolerance);
-  EXPECT_NEAR(a.base_dx_m_s, b.base_dx_m_s, kStateTolerance);
-  EXPECT_LT((a.q - b.q).cwiseAbs().maxCoeff(), kStateTolerance);
-  EXPECT_LT((a.dq - b.dq).cwiseAbs().maxCoeff(), kStateTolerance);
+  EXPECT_NEAR(a.base_x_m, b.base_x_m, kPositionTolerance);
+  EXPECT_LT((a.q - b.q).cwiseAbs().maxCoeff(), kPositionTolerance);
+  EXPECT_NEAR(a.base_dx_m_s, b.base_dx_m_s, kRateTolerance);
+  EXPECT_LT((a.dq - b.dq).cwiseAbs().maxCoeff(), kRateTolerance);
+  // x_b'' at the period boundary: both under the servo torque of the period's end.
+  EXPECT_NEAR(plant.base_acceleration_m_s2(), analytic.base_acceleration(), kBaseAccelerationTolerance);
+}
+
+TEST(SimbodyPlantVelocityServo, OnePeriodCostsAFewIntegratorSteps) {
+  // The point of the force element: a velocity step is about three integrator steps, not the ten
+  // re-initialised sub-steps of a 10 kHz digital servo (50 realizations per period).
+  constexpr double kMaxMeanRealizations = 20;    // measured 15.0 on this motion
+  constexpr std::int64_t kMaxRealizations = 40;  // in any one period (measured 33)
+  SimbodyPlant plant(params(), with_servo());
+  plant.reset(model().initial_state);
+  plant.step_velocity(Vec3::Zero(), kPeriodS);  // the switch into velocity mode re-initialises once
+  const auto start = plant.integrator_counts();
+  std::int64_t max_realizations = 0;
+  constexpr int kPeriods = 1000;
+  for (int k = 0; k < kPeriods; ++k) {
+    const auto before = plant.integrator_counts();
+    plant.step_velocity(Vec3(0.8 * std::sin(0.004 * k), -0.6 * std::sin(0.005 * k), 0.7 * std::cos(0.003 * k)), kPeriodS);
+    max_realizations = std::max(max_realizations, plant.integrator_counts().realizations - before.realizations);
+  }
+  const double mean = static_cast<double>(plant.integrator_counts().realizations - start.realizations) / kPeriods;
+  EXPECT_LT(mean, kMaxMeanRealizations);
+  EXPECT_LE(max_realizations, kMaxRealizations);
 }

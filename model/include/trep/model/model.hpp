@@ -85,12 +85,12 @@ struct VelocityLawGains {
   double b_b = 0;   // [1/(m^3 s)], same sign convention as TaskGains::b_b
 };
 
-// The plant's joint velocity servo for velocity-mode commands: a digital PI on joint rate at
-// rate_hz, torque held between its samples (ZOH) and clipped at limits.tau_nm.
+// The plant's joint velocity servo for velocity-mode commands: a continuous-time PI on joint rate,
+// clipped at limits.tau_nm (plant_sim::JointRateServo). Zero gains: no servo.
 struct VelocityServoGains {
   Vec3 kp_n_m_s_rad = Vec3::Zero();
   Vec3 ki_n_m_rad = Vec3::Zero();
-  double rate_hz = 0;
+  bool configured() const { return (kp_n_m_s_rad.array() > 0).all(); }
 };
 
 // SCVS at the acceleration level, paper (12)-(16), in the project's row order J_vs' = [J_y; J_x; H_bm]
