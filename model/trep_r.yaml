@@ -38,7 +38,7 @@ controller_velocity:           # resolved velocity PIVS, paper (25)-(26); model.
   b_b: 20000.0                 # [1/(m^3 s)], same sign convention as controller.b_b
 velocity_servo:                # plant-side continuous-time joint rate PI for velocity-mode commands, torque-limited
   # Slowest coupled mode of H_m^-1 diag(kp) >= 30 Hz at q0 and the final posture (10x the base mode),
-  # per-joint step time constant ~1 ms; the fastest mode (~1.2e4 1/s) sets the integrator's step.
+  # per-joint step time constant ~1 ms; the fastest mode (~1e4 1/s) bounds the plant's integrator step.
   kp_n_m_s_rad: [84.0, 17.0, 11.0]
   ki_n_m_rad: [840.0, 170.0, 110.0]   # integral corner 10 1/s, well below the bandwidth
 controller_scvs:               # SCVS, paper (12)-(16), rows ordered J_vs' = [J_y; J_x; H_bm]

@@ -50,16 +50,16 @@ class JointRateServo {
 };
 
 struct PlantOptions {
-  double integrator_accuracy = 1e-8;  // relative local error of the Runge-Kutta-Merson integrator
+  double integrator_accuracy = 1e-8;  // relative local error of the torque-mode Runge-Kutta-Merson integrator
   bool joint_friction = true;         // D_m on the pins
   bool base_damping = true;           // D_b on the slider (the spring K_b is always there)
   bool torque_limits = true;          // clip commands (and the velocity servo) to params.limits.tau_nm
   bool lock_joints = false;           // pins locked at the reset posture (rigid arm; q' forced to 0)
   model::VelocityServoGains velocity_servo;  // model file's velocity_servo; zero gains: no velocity mode
-  // Velocity mode runs on its own Runge-Kutta-Merson integrator. The servo responds within ~1 ms
-  // and its fastest coupled mode (~1e4 1/s) bounds any explicit step, so steps of at most
-  // dt / servo_min_steps_per_period resolve it (measured: the scenario within ~1e-8 of a 1e-11
-  // run); the error tolerance is the safety net for what the cap does not cover.
+  // Velocity mode runs on its own Runge-Kutta-Merson integrator: the servo acts within ~1 ms and its
+  // fastest coupled mode (~1e4 1/s) bounds any explicit step, so the step cap dt / min_steps is what
+  // resolves it, and the tolerance is the safety net at clipping kinks. Measured on the scenario:
+  // 3.7 steps (20 realizations) per period, within 1.4e-9 rad and 7.5e-6 rad/s of a 1e-11 run.
   double servo_integrator_accuracy = 1e-4;
   int servo_min_steps_per_period = 3;
 };
