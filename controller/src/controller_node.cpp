@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "trep/components/convert.hpp"
+#include "trep/components/exit_guard.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
@@ -181,6 +182,7 @@ int ControllerNode::run() {
                e.valid ? "" : ", not yet valid");
   std::lock_guard<std::mutex> lock(impl.mutex);
   spdlog::info("stopping: answered {} states, {} guard activations", impl.answered, impl.guard_count);
+  exit_if_teardown_hangs(0);
   return 0;
 }
 

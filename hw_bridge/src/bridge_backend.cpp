@@ -166,7 +166,7 @@ BridgeBackend::Receive BridgeBackend::receive(std::chrono::nanoseconds timeout) 
     measurement_ = measure(p, device_);
     estimator_.update(measurement_);
     const Clock::time_point now = Clock::now();
-    if (have_packet_) {
+    if (have_packet_ && !stats_frozen_) {
       const auto interval = now - arrival_;
       const auto expected = seconds(options_.period_s * static_cast<double>(p.seq - previous_measurement_.seq));
       jitter_.add(interval > expected ? interval - expected : expected - interval);
@@ -188,10 +188,11 @@ BridgeBackend::Receive BridgeBackend::receive_newest(std::chrono::nanoseconds ti
 
 bool BridgeBackend::answer(const model::Vec3& dq_rad_s, std::uint8_t enable_bits) {
   const CommandPacket c = to_command(++command_seq_, measurement_, dq_rad_s, enable_bits, device_);
+  answered_seq_ = packet_.seq;
   CommandBytes bytes;
   encode(c, bytes);
   const bool sent = link_->send(device_.robot, bytes.data(), bytes.size());
-  latency_.add(Clock::now() - arrival_);
+  if (!stats_frozen_) latency_.add(Clock::now() - arrival_);
   return sent;
 }
 
@@ -343,6 +344,8 @@ Status BridgeBackend::read(plant::Sample& out) {
   out.tau_applied_nm.setZero();  // velocity-servoed drives do not report torque
   out.torque_limited = (packet_.amplifier_status & amp_status::kTorqueLimited) != 0;
   out.stop_requested = limit_latched_ || estop_latch_.latched() || watchdog_seen_;
+  // Robot periods since the packet answered last: more than 1 when this process fell behind.
+  out.periods = packet_.seq > answered_seq_ ? static_cast<std::uint32_t>(std::min<std::uint64_t>(packet_.seq - answered_seq_, 1000)) : 1;
   publish_stats(false);
   return Status::Ok;
 }
@@ -388,6 +391,8 @@ Status BridgeBackend::advance() {
 }
 
 Status BridgeBackend::deactivate() {
+  publish_stats(true);  // the loop's statistics, before the stop's answers
+  stats_frozen_ = true;
   if (link_ && have_packet_) {
     for (int i = 0; i < kStopAnswers; ++i) {
       answer(model::Vec3::Zero(), 0);

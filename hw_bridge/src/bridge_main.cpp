@@ -157,20 +157,19 @@ int main(int argc, char** argv) {
         publish_status(s);
       }
     });
-    int code = 0;
-    try {
-      code = trep::plant::run_plant_node(backend, model.params, options, participant);
-    } catch (...) {
-      publishing = false;
+    auto finish = [&] {
+      if (!publishing.exchange(false)) return;
       status_thread.join();
       publish_status(backend.status());
+      status_writer.wait_for_acknowledgments(std::chrono::seconds(1));
+      spdlog::info("{}", backend.summary());
+    };
+    options.on_finished = finish;
+    try {
+      return trep::plant::run_plant_node(backend, model.params, options, participant);
+    } catch (...) {
+      finish();
       throw;
     }
-    publishing = false;
-    status_thread.join();
-    publish_status(backend.status());
-    status_writer.wait_for_acknowledgments(std::chrono::seconds(1));
-    spdlog::info("{}", backend.summary());
-    return code;
   });
 }

@@ -16,7 +16,7 @@ plant::Capabilities SimBackend::capabilities() const {
   plant::Capabilities c;
   c.lockstep = true;
   c.torque = true;
-  c.velocity = options_.velocity_servo.rate_hz > 0;
+  c.velocity = options_.velocity_servo.configured();
   return c;
 }
 

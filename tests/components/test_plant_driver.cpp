@@ -172,6 +172,22 @@ TEST(CommandGate, WatchdogLatchesTheSafeCommandAfterItsPeriods) {
   EXPECT_EQ(gate.decide(&a, moving).tau_nm, a.tau_nm);
 }
 
+TEST(CommandGate, SkippedPeriodsCountForTheWatchdog) {
+  CommandGate gate(params(), robot_caps(), 10, CommandMode::Velocity);
+  const model::RobotState rest;
+  const Command a = rate(0.3);
+  gate.decide(&a, rest);
+  gate.decide(nullptr, rest, 4);  // 3 packets skipped and this one late: 4 periods on the held command
+  EXPECT_EQ(gate.consecutive_late(), 4u);
+  gate.decide(&a, rest, 3);  // a fresh answer, but 2 more periods went by without one
+  EXPECT_EQ(gate.counters().late, 6u);
+  EXPECT_EQ(gate.counters().max_late_burst, 6u);
+  EXPECT_FALSE(gate.stopped());
+  EXPECT_EQ(gate.consecutive_late(), 0u);
+  gate.decide(nullptr, rest, 10);
+  EXPECT_TRUE(gate.stopped()) << "10 robot periods without a fresh command, however few decisions";
+}
+
 TEST(CommandGate, VelocityModeSafeStopIsZeroRate) {
   CommandGate gate(params(), robot_caps(), 2, CommandMode::Velocity);
   const model::RobotState rest;

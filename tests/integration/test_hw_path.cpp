@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 #include <atomic>
+#include <iostream>
 #include <mutex>
 #include <regex>
 #include <thread>
@@ -139,13 +140,26 @@ TEST(HwPath, PivsVelocityThroughTheBridgeAndTheEmulator) {
 // Kill -9 the controller mid-run (real time): the bridge holds its last command for at most the
 // watchdog's periods, then the robot gets zero rate with its amplifiers off; the bridge says so.
 TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
-  HwGraph g(kDomainControllerKilled, "pivs_velocity", "realtime");
-  ASSERT_TRUE(g.wait_for_bridge("bridge running")) << g.bridge_err();
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  g.controller().send_signal(SIGKILL);
-  const auto status = g.bridge().wait_for(std::chrono::seconds(20));
-  ASSERT_TRUE(status) << "the bridge finishes the run on its own\n" << g.bridge_err();
-  EXPECT_EQ(*status, 3) << g.bridge_err();
+  // On a loaded 2-core machine a stall before the kill can stop the run first (the watchdog doing
+  // its job, but not the one under test): such an attempt is inconclusive and is run again.
+  constexpr int kAttempts = 3;
+  std::unique_ptr<HwGraph> graph;
+  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    graph = std::make_unique<HwGraph>(kDomainControllerKilled, "pivs_velocity", "realtime");
+    HwGraph& g = *graph;
+    ASSERT_TRUE(g.wait_for_bridge("bridge running")) << g.bridge_err();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    const bool stopped_before = g.bridge_err().find("bridge fault") != std::string::npos;
+    g.controller().send_signal(SIGKILL);
+    const auto status = g.bridge().wait_for(std::chrono::seconds(20));
+    ASSERT_TRUE(status) << "the bridge finishes the run on its own\n" << g.bridge_err();
+    EXPECT_EQ(*status, 3) << g.bridge_err();
+    if (!stopped_before) break;
+    std::cerr << "attempt " << attempt << " inconclusive: the run stopped before the kill\n" << g.bridge_err();
+    ASSERT_LT(attempt, kAttempts) << "every attempt stopped before the controller was killed";
+    graph.reset();
+  }
+  HwGraph& g = *graph;
   EXPECT_NE(g.bridge_err().find("safe stop: the driver's watchdog"), std::string::npos) << g.bridge_err();
   g.emulator().stop();
 

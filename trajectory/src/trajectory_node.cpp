@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "trep/components/convert.hpp"
+#include "trep/components/exit_guard.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/trajectory/plan_message.hpp"
 #include "trep/trajectory/trajectory.hpp"
@@ -42,6 +43,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
     // Anchored at no state: the plan starts at plant time 0.
     publish(model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q), 0.0);
     Shutdown::wait();
+    exit_if_teardown_hangs(0);
     return 0;
   }
   std::condition_variable anchored;
@@ -63,6 +65,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   // The plan is out: stop receiving states, every one would cost the graph a wake-up here.
   state_reader.reset();
   Shutdown::wait();
+  exit_if_teardown_hangs(0);
   return 0;
 }
 

@@ -47,7 +47,7 @@ void CommandGate::reset() {
   held_ = safe_command(held_.mode, params_, model::RobotState{});
 }
 
-const Command& CommandGate::decide(const Command* fresh, const model::RobotState& state) {
+const Command& CommandGate::decide(const Command* fresh, const model::RobotState& state, std::uint32_t periods) {
   bool usable = false;
   if (fresh != nullptr) {
     const bool velocity = fresh->mode == CommandMode::Velocity;
@@ -61,17 +61,20 @@ const Command& CommandGate::decide(const Command* fresh, const model::RobotState
       usable = true;
     }
   }
+  // Skipped periods (periods > 1) held the previous command: late, whatever this one brings.
+  const std::uint64_t late = (periods > 1 ? periods - 1 : 0) + (usable ? 0 : 1);
+  counters_.late += late;
+  if (!have_fresh_) counters_.late_before_first += late;
+  consecutive_late_ += late;
+  // Armed by the first usable command: until then the safe command is held anyway.
+  if (have_fresh_) {
+    if (consecutive_late_ > counters_.max_late_burst) counters_.max_late_burst = consecutive_late_;
+    if (watchdog_periods_ > 0 && consecutive_late_ >= watchdog_periods_) latch(StopReason::Watchdog);
+  }
   if (usable) {
     held_ = *fresh;
     have_fresh_ = true;
     consecutive_late_ = 0;
-  } else {
-    ++counters_.late;
-    ++consecutive_late_;
-    if (!have_fresh_) ++counters_.late_before_first;
-    if (have_fresh_ && consecutive_late_ > counters_.max_late_burst) counters_.max_late_burst = consecutive_late_;
-    // Armed by the first usable command: until then the safe command is held anyway.
-    if (have_fresh_ && watchdog_periods_ > 0 && consecutive_late_ >= watchdog_periods_) latch(StopReason::Watchdog);
   }
   // Before any usable command there is nothing to hold but the safe command.
   applied_ = (stopped() || !have_fresh_) ? safe_command(held_.mode, params_, state) : held_;

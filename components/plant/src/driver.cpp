@@ -141,7 +141,7 @@ void PeriodicDriver::publish() {
 
 bool PeriodicDriver::step(const Command* fresh) {
   if (stop_requested_.load() || sample_.stop_requested) gate_.request_stop();
-  const Command& command = gate_.decide(fresh, sample_.state);
+  const Command& command = gate_.decide(fresh, sample_.state, sample_.periods);
   safe_stop_last_ = gate_.stopped();
   if (safe_stop_last_ && report_.stop == StopReason::None) {
     report_.stop = gate_.stop_reason();

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "trep/components/convert.hpp"
+#include "trep/components/exit_guard.hpp"
 #include "trep/components/shutdown.hpp"
 
 namespace trep::plant {
@@ -52,7 +53,10 @@ Command to_command(const JointCommand& msg) {
 class Activation {
  public:
   explicit Activation(Backend& backend) : backend_(backend) {}
-  ~Activation() {
+  ~Activation() { end(); }
+  void end() {
+    if (ended_) return;
+    ended_ = true;
     if (backend_.deactivate() != Status::Ok) spdlog::error("deactivating the plant failed: {}", backend_.last_error());
   }
   Activation(const Activation&) = delete;
@@ -60,6 +64,7 @@ class Activation {
 
  private:
   Backend& backend_;
+  bool ended_ = false;
 };
 
 }  // namespace
@@ -129,24 +134,29 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     report.stale_commands = mailbox.stale();
     report.unexpected_commands = mailbox.unexpected();
   }
-  // Readers must hold every state before this process (and its writer history) goes away; bounded,
-  // so that a dead reader cannot hold the exit.
+  // The plant stops first (a robot must not wait for acknowledgements), then the readers get every
+  // state before this process (and its writer history) goes away; bounded, so a dead reader cannot
+  // hold the exit.
+  activation.end();
   state_writer.wait_for_acknowledgments(std::chrono::seconds(2));
   spdlog::info("{}", report.summary(options.driver.period_s));
+  int code = 0;
   if (!report.fault.empty()) {
     spdlog::error("fault: {}", report.fault);
-    return kExitSafeStop;
-  }
-  if (report.stop != StopReason::None) {
+    code = kExitSafeStop;
+  } else if (report.stop != StopReason::None) {
     const Capabilities caps = backend.capabilities();
     const std::string why = report.stop == StopReason::UnsupportedMode
                                 ? fmt::format("{}: this plant takes {} commands only", to_string(report.stop),
                                               caps.torque ? "torque" : "joint rate")
                                 : to_string(report.stop);
     spdlog::error("the run ended in a safe stop ({}) from period {}", why, report.stop_seq);
-    return kExitSafeStop;
+    code = kExitSafeStop;
   }
-  return 0;
+  if (options.on_finished) options.on_finished();
+  spdlog::default_logger()->flush();
+  exit_if_teardown_hangs(code);
+  return code;
 }
 
 }  // namespace trep::plant

@@ -108,6 +108,7 @@ class BridgeBackend : public plant::Backend {
   Measurement measurement_;
   Clock::time_point arrival_{};
   std::uint64_t command_seq_ = 0;
+  std::uint64_t answered_seq_ = 0;  // the sensor packet answered last
   bool paced_ = false;
   bool have_packet_ = false;
 
@@ -125,6 +126,7 @@ class BridgeBackend : public plant::Backend {
   bool watchdog_seen_ = false;
   bool safe_stop_ = false;
   std::uint64_t periods_ = 0, watchdog_trips_ = 0, overrun_packets_ = 0;
+  bool stats_frozen_ = false;  // after the run: the stop's answers are not loop statistics
   DurationHistogram jitter_, latency_;
   double interval_sum_us_ = 0;
   std::uint64_t intervals_ = 0;

@@ -4,6 +4,7 @@
 // clock, the deadline and the watchdog and calls a backend once per control period:
 //   configure -> activate -> { read -> [driver: publish, wait for the command] -> write -> advance }* -> deactivate
 // No call throws inside the loop: each returns a Status, and last_error() says why after the fact.
+#include <cstdint>
 #include <string>
 
 #include "trep/model/model.hpp"
@@ -38,6 +39,7 @@ struct Sample {
   Vec3 tau_applied_nm = Vec3::Zero();    // over the previous period, after limits
   bool torque_limited = false;
   bool stop_requested = false;           // the plant itself needs the safe stop (a limit, an e-stop); latches
+  std::uint32_t periods = 1;             // the plant's periods since the previous sample (> 1: a robot's packets skipped)
 };
 
 struct Capabilities {

@@ -29,7 +29,9 @@ class CommandGate {
 
   // The command to hold over this period; `fresh` answers it (nullptr: none arrived in time).
   // `state` is the plant's state at the period start (the torque-mode safe stop damps it).
-  const Command& decide(const Command* fresh, const model::RobotState& state);
+  // `periods`: the plant's periods since the previous decision (more than 1 when a robot's packets
+  // were skipped: those periods held the previous command too, and count for the watchdog).
+  const Command& decide(const Command* fresh, const model::RobotState& state, std::uint32_t periods = 1);
 
   // Latches the safe stop from outside (e-stop, a limit); the next decide() applies it.
   void request_stop() { latch(StopReason::Requested); }

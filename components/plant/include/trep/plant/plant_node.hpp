@@ -2,6 +2,7 @@
 // A plant process's DDS side, the same for every backend (plant_sim, hw_bridge):
 // output trep/plant/state every control period; inputs trep/controller/command (the answer to a
 // state, by seq) and trep/trajectory (the plan's end is the run's end, unless a duration is given).
+#include <functional>
 #include <string>
 
 #include "trep/components/dds.hpp"
@@ -16,6 +17,9 @@ struct PlantNodeOptions {
   DriverOptions driver;
   int expect_state_readers = 1;   // matched before the first state goes out
   double start_timeout_s = 30;
+  // Called once the run is over and the backend deactivated, before the DDS teardown (which is
+  // bounded: see exit_guard.hpp): a plant's own last words (the bridge's final status).
+  std::function<void()> on_finished;
 };
 
 // Configures the backend, waits for the graph (bounded, Ctrl-C honoured), activates the backend
