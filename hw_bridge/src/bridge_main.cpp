@@ -77,26 +77,10 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--robot", robot, "the robot's UDP endpoint HOST:PORT (overrides transport.robot)");
   app.add_option("--bind", bind, "the bridge's UDP endpoint HOST:PORT (overrides transport.bridge)");
-  app.add_option("--clock", clock, "realtime (default: the robot's packets pace the loop) or lockstep (a paced robot only)");
-  app.add_option("--duration", driver.duration_s, "run length [s] on the robot's clock (default: until the plan's end)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--expect-readers", options.expect_state_readers,
-                 "state readers that must match before the first state (default 1)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--start-timeout", options.start_timeout_s, "seconds to wait for the graph to match (default 30)")
-      ->check(CLI::PositiveNumber);
+  trep::plant::add_plant_node_flags(app, options, clock);
   app.add_option("--connect-timeout", bridge.connect_timeout_s,
                  "seconds to wait for the robot's first sensor packet (default 30)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--command-timeout", driver.command_timeout_s,
-                 "lockstep: seconds to wait for each command before failing (default 10)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--deadline-fraction", driver.deadline_fraction,
-                 "part of the period a command may take after the state went out before it counts as late (default 0.8)")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--watchdog-periods", driver.watchdog_periods,
-                 "periods without a fresh command before the safe stop latches (default 10, 0 off)")
-      ->check(CLI::Range(0, 1000));
   app.add_option("--paced-receive-timeout", bridge.paced_receive_timeout_s,
                  "a paced robot (no clock of its own) is silent after this many seconds (default 5)")
       ->check(CLI::PositiveNumber);
@@ -104,25 +88,22 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_hw_bridge", common, [&] {
-    for (const auto& [name, value] : {std::pair<const char*, double>{"--duration", driver.duration_s},
-                                      {"--start-timeout", options.start_timeout_s},
-                                      {"--connect-timeout", bridge.connect_timeout_s},
-                                      {"--command-timeout", driver.command_timeout_s},
-                                      {"--deadline-fraction", driver.deadline_fraction},
-                                      {"--paced-receive-timeout", bridge.paced_receive_timeout_s},
-                                      {"--settle", bridge.settle_s}})
-      if (!std::isfinite(value)) throw std::invalid_argument(fmt::format("{}: expected a finite number", name));
+    trep::plant::require_finite("--connect-timeout", bridge.connect_timeout_s);
+    trep::plant::require_finite("--paced-receive-timeout", bridge.paced_receive_timeout_s);
+    trep::plant::require_finite("--settle", bridge.settle_s);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
-    driver.clock = trep::plant::parse_clock_mode(clock);
-    driver.period_s = model.control_period_s;
+    trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
     bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);
     bridge.estimator = trep::hw_bridge::load_state_estimator_config(device_file);
-    try {
-      if (!robot.empty()) bridge.device.robot = trep::hw_bridge::parse_endpoint(robot);
-      if (!bind.empty()) bridge.device.bridge = trep::hw_bridge::parse_endpoint(bind);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(fmt::format("{}: {}", robot.empty() ? "--bind" : "--robot/--bind", e.what()));
-    }
+    auto endpoint = [](const char* flag, const std::string& text) {
+      try {
+        return trep::hw_bridge::parse_endpoint(text);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(fmt::format("{}: {}", flag, e.what()));
+      }
+    };
+    if (!robot.empty()) bridge.device.robot = endpoint("--robot", robot);
+    if (!bind.empty()) bridge.device.bridge = endpoint("--bind", bind);
     bridge.period_s = model.control_period_s;
     bridge.home_q_rad = model.initial_state.q;
     trep::hw_bridge::BridgeBackend backend(bridge);

@@ -2,6 +2,8 @@
 // A plant process's DDS side, the same for every backend (plant_sim, hw_bridge):
 // output trep/plant/state every control period; inputs trep/controller/command (the answer to a
 // state, by seq) and trep/trajectory (the plan's end is the run's end, unless a duration is given).
+#include <CLI/CLI.hpp>
+
 #include <functional>
 #include <string>
 
@@ -29,6 +31,15 @@ struct PlantNodeOptions {
 // ended in a fault or a safe stop (said on stderr); throws std::runtime_error for start-up failures.
 int run_plant_node(Backend& backend, const model::ModelParams& params, const PlantNodeOptions& options,
                    dds::Participant& participant);
+
+// The flags every plant process shares (--clock with `clock`'s value as default, --duration,
+// --expect-readers, --start-timeout, --command-timeout, --deadline-fraction, --watchdog-periods).
+void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string& clock);
+// After parsing: the clock mode and the period into `options`; throws std::invalid_argument naming
+// the flag of a non-finite number (CLI11's range checks let "nan" through).
+void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock, double period_s);
+// Throws std::invalid_argument "FLAG: expected a finite number" unless `value` is finite.
+void require_finite(const char* flag, double value);
 
 // Exit code of a run that ended in a fault or a safe stop.
 inline constexpr int kExitSafeStop = 3;
