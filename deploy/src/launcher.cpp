@@ -61,8 +61,16 @@ class Monitor {
     return plan_ && in_plan_ >= periods_;
   }
 
-  // The samples of the plan's periods (plan time >= 0), in seq order.
-  std::vector<RunSample> samples() const {
+  // No diagnostics arrived for `quiet` (the graph has said everything).
+  bool quiet_for(std::chrono::milliseconds quiet) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return Clock::now() - last_arrival_ > quiet;
+  }
+
+  // The samples of the plan's periods (plan time >= 0), in seq order. `exact`: one per period of
+  // the plan; else (a real-time robot, whose bridge answers only the newest packet when it falls
+  // behind) at most that many, without gaps in seq.
+  std::vector<RunSample> samples(bool exact) const {
     std::lock_guard<std::mutex> lock(mutex_);
     if (duplicates_ > 0) throw std::runtime_error(fmt::format("{} diagnostics arrived more than once", duplicates_));
     if (!plan_) throw std::runtime_error("no trajectory plan was received");
@@ -76,7 +84,7 @@ class Monitor {
       previous = seq;
       out.push_back(logger::run_sample(d));
     }
-    if (out.size() != periods_)
+    if (exact ? out.size() != periods_ : (out.empty() || out.size() > periods_))
       throw std::runtime_error(fmt::format("{} diagnostics in the plan's {} periods", out.size(), periods_));
     return out;
   }
@@ -94,6 +102,7 @@ class Monitor {
  private:
   void store(const ControllerDiagnostics& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    last_arrival_ = Clock::now();
     if (!by_seq_.emplace(m.seq(), m).second) {
       ++duplicates_;
     } else if (m.plan_time_s() >= 0) {
@@ -113,6 +122,7 @@ class Monitor {
   std::size_t duplicates_ = 0, in_plan_ = 0;
   std::optional<trajectory::Plan> plan_;
   std::uint64_t periods_ = 0;
+  Clock::time_point last_arrival_ = Clock::now();
   dds::Participant participant_;
   dds::Reader<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_;
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plans_;
@@ -242,11 +252,16 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check(plant.name, run.allow_safe_stop); });
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
-  supervise(10.0, "the last samples (" + monitor.progress() + ")", [&] { return monitor.complete(); });
+  // A real-time robot's bridge skips the packets it fell behind on: it publishes fewer states than
+  // the plan has periods, and the run is complete once the graph has gone quiet.
+  const bool exact = !(plant.hardware && clock == "realtime");
+  supervise(10.0, "the last samples (" + monitor.progress() + ")",
+            [&] { return monitor.complete() || (!exact && monitor.quiet_for(500ms)); });
   const std::vector<std::string> unclean = graph.stop_all(run.allow_safe_stop ? plant.name : "");
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
-  const std::vector<RunSample> samples = monitor.samples();
-  spdlog::info("{}: {} periods in {:.2f} s wall", run.name, samples.size(), wall_s);
+  const std::vector<RunSample> samples = monitor.samples(exact);
+  spdlog::info("{}: {} periods in {:.2f} s wall{}", run.name, samples.size(), wall_s,
+               exact ? "" : " (the bridge answers only the newest packet when behind)");
   result.live = compute_metrics(samples, monitor.motion_end_s());
   return result;
 }
@@ -271,6 +286,8 @@ void print_summary(const std::string& law, const RunMetrics& m) {
       m.max_tip_error_m * 1e3, m.final_tip_error_m * 1e3, m.min_det_jjt, m.t_min_det_jjt_s, m.max_abs_tau_nm[0],
       m.max_abs_tau_nm[1], m.max_abs_tau_nm[2]);
   if (m.safe_stop_t_s) std::printf("%-14s the plant held its safe stop from t = %.3f s\n", law.c_str(), *m.safe_stop_t_s);
+  if (m.late_periods) std::printf("%-14s %llu late periods (the previous command held)\n", law.c_str(),
+                                  static_cast<unsigned long long>(*m.late_periods));
   std::fflush(stdout);
 }
 
@@ -293,7 +310,9 @@ int launch(const LaunchConfig& config) {
         // metrics.json comes from the log; it must agree with what the launcher saw live.
         logs.push_back(logger::load_run(r.log_file));
         metrics = logger::metrics_of(logs.back());
-        if (metrics_json({{run.name, metrics}}) != metrics_json({{run.name, r.live}}))
+        RunMetrics live = r.live;
+        live.late_periods = metrics.late_periods;  // only the log has the plant's states
+        if (metrics_json({{run.name, metrics}}) != metrics_json({{run.name, live}}))
           throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
         const std::optional<BaseEstimate>& e = logs.back().base_estimate;
         if (e && e->valid())

@@ -56,6 +56,7 @@ std::string metrics_json(const std::vector<std::pair<std::string, RunMetrics>>& 
                  {"max_abs_qdd_rad_s2", m.max_abs_qdd_rad_s2},
                  {"samples", m.samples}};
     if (m.safe_stop_t_s) root[law]["safe_stop_t_s"] = *m.safe_stop_t_s;  // only for a run the plant stopped
+    if (m.late_periods) root[law]["late_periods"] = *m.late_periods;     // only for a real-time run
   }
   return root.dump(2) + "\n";
 }

@@ -96,7 +96,9 @@ deploy::RunMetrics metrics_of(const RunLog& run) {
   // The plan's time span only: a real-time plant may have published states before the plan's origin.
   for (const ControllerDiagnostics& d : run.diagnostics)
     if (d.plan_time_s() >= 0) samples.push_back(run_sample(d));
-  return deploy::compute_metrics(samples, run.motion_end_s);
+  deploy::RunMetrics m = deploy::compute_metrics(samples, run.motion_end_s);
+  if (!run.states.empty() && run.states.back().late_commands() > 0) m.late_periods = run.states.back().late_commands();
+  return m;
 }
 
 FrictionFit identify_friction(const RunLog& run, const model::ModelParams& params) {

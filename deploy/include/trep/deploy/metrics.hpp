@@ -2,6 +2,7 @@
 // The per-law summary of a scenario run (shared/docs/interfaces.md, metrics.json), computed from
 // the recorded samples. Pure: the same samples always give bit-identical numbers.
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +31,7 @@ struct RunMetrics {
   std::array<double, 3> max_abs_qdd_rad_s2{};
   std::size_t samples = 0;
   std::optional<double> safe_stop_t_s;  // the first sample in the plant's safe stop, if any
+  std::optional<std::uint64_t> late_periods;  // real time: periods that held the previous command (from the plant's states)
 };
 
 // Throws std::invalid_argument if there are no samples or none in the hold window.

@@ -31,6 +31,7 @@ struct RunLog {
 
 // Throws mcap::McapError / std::runtime_error with a one-line message naming the file.
 RunLog load_run(const std::string& path);
+// With `late_periods` from the plant's states when any period was late (a real-time run).
 deploy::RunMetrics metrics_of(const RunLog& run);
 
 // Joint viscous friction identified from a logged run: per period k, the arm rows of the EOM give
