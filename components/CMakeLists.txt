@@ -1,5 +1,5 @@
 # Shared by every process: configuration and process plumbing (no DDS), then the DDS layer.
-add_library(trep_config STATIC src/config.cpp src/paths.cpp src/log.cpp src/shutdown.cpp src/process.cpp src/temp_dir.cpp src/shm_files.cpp src/duration_histogram.cpp src/exit_guard.cpp)
+add_library(trep_config STATIC src/config.cpp src/paths.cpp src/log.cpp src/shutdown.cpp src/process.cpp src/temp_dir.cpp src/shm_files.cpp src/duration_histogram.cpp src/exit_guard.cpp src/realtime.cpp)
 target_include_directories(trep_config PUBLIC include)
 target_compile_definitions(trep_config PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}")
 target_link_libraries(trep_config PUBLIC yaml-cpp fmt::fmt spdlog::spdlog Threads::Threads)

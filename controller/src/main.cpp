@@ -1,5 +1,6 @@
 // trep_controller: the control-law process (see controller_node.hpp).
 #include "trep/components/app.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/controller_node.hpp"
 #include "trep/controller/friction_model.hpp"
@@ -26,10 +27,15 @@ int main(int argc, char** argv) {
   app.add_option("--diagnostics-readers", diagnostics_readers,
                  "readers of the diagnostics that must match before the first answer (default 0)")
       ->check(CLI::NonNegativeNumber);
+  int rt_priority = 0;
+  app.add_option("--rt-priority", rt_priority,
+                 "SCHED_FIFO priority and locked memory for every thread, for a real-time plant (default 0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
   app.add_option("--start-timeout", start_timeout_s, "seconds to wait for those readers (default 30)")
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_controller", common, [&] {
+    if (rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::controller::ControllerNodeOptions options;
     options.law = trep::controller::parse_law(law);

@@ -213,6 +213,9 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
       std::to_string(1 + logger_readers), "--estimate-readers", std::to_string(logger_readers), "--start-timeout",
       fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
+  // The other half of a real-time loop: scheduled like the plant (one step below it).
+  if ((run.clock.empty() ? config.clock : run.clock) == "realtime")
+    controller_args.insert(controller_args.end(), {"--rt-priority", "79"});
   graph.start("controller", command("controller/trep_controller", controller_args), env);
   supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
     graph.check();

@@ -11,6 +11,7 @@
 
 #include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/hw_bridge/bridge_backend.hpp"
 #include "trep/plant/plant_node.hpp"
@@ -84,6 +85,10 @@ int main(int argc, char** argv) {
   app.add_option("--paced-receive-timeout", bridge.paced_receive_timeout_s,
                  "a paced robot (no clock of its own) is silent after this many seconds (default 5)")
       ->check(CLI::PositiveNumber);
+  int rt_priority = 80;
+  app.add_option("--rt-priority", rt_priority,
+                 "realtime: SCHED_FIFO priority and locked memory for every thread (default 80; 0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
   app.add_option("--settle", bridge.settle_s, "seconds held at rest after homing, before the run (default 0.5)")
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
@@ -93,6 +98,8 @@ int main(int argc, char** argv) {
     trep::plant::require_finite("--settle", bridge.settle_s);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
+    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
+      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);
     bridge.estimator = trep::hw_bridge::load_state_estimator_config(device_file);
     auto endpoint = [](const char* flag, const std::string& text) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "trep/components/app.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/paths.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/hw_bridge/emulator.hpp"
@@ -30,6 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--model", common.model_file, "TREP-R model YAML (default: model/trep_r.yaml)");
   app.add_option("--log-level", common.log_level, "trace, debug, info, warn, error (default: $TREP_LOG_LEVEL or info)")
       ->check(CLI::IsMember(trep::kLogLevels));
+  int rt_priority = 81;
+  app.add_option("--rt-priority", rt_priority,
+                 "real time: SCHED_FIFO priority and locked memory (default 81, above the bridge; 0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
   app.add_flag("--paced", paced, "step only on commands: send sensor k, wait for its answer, step (deterministic)");
   app.add_option("--paced-timeout", paced_timeout_s,
                  "--paced: seconds a period waits for its answer before it counts as missed (default: the config's)")
@@ -64,6 +69,7 @@ int main(int argc, char** argv) {
     if (app.count("--seed")) config.seed = static_cast<std::uint64_t>(seed);
     if (app.count("--delay-us")) config.delay_s = delay_us * 1e-6;
     if (app.count("--loss")) config.loss_probability = loss;
+    if (!paced && rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     if (app.count("--paced-timeout")) {
       if (!std::isfinite(paced_timeout_s)) throw std::runtime_error("--paced-timeout: expected a finite number");
       config.paced_timeout_s = paced_timeout_s;

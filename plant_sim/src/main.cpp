@@ -1,5 +1,6 @@
 // trep_plant_sim: the Simbody stand-in for TREP-R behind the plant seam (components/plant).
 #include "trep/components/app.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/plant/plant_node.hpp"
 #include "trep/plant_sim/sim_backend.hpp"
@@ -14,6 +15,10 @@ int main(int argc, char** argv) {
   std::string clock = "lockstep";
   double base_x0 = 0;
   trep::plant::add_plant_node_flags(app, options, clock);
+  int rt_priority = 80;
+  app.add_option("--rt-priority", rt_priority,
+                 "realtime: SCHED_FIFO priority and locked memory for every thread (default 80; 0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
   app.add_option("--accuracy", sim.integrator_accuracy, "integrator accuracy (default 1e-8)")
       ->check(CLI::PositiveNumber);
   app.add_option("--base-x0", base_x0, "initial base deflection [m] (default: the model's)");
@@ -23,6 +28,8 @@ int main(int argc, char** argv) {
     trep::plant::require_finite("--base-x0", base_x0);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
+    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
+      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     sim.velocity_servo = model.velocity_servo;
     trep::model::RobotState initial = model.initial_state;
     if (app.count("--base-x0")) initial.base_x_m = base_x0;

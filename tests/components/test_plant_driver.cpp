@@ -305,6 +305,27 @@ TEST(PeriodicDriver, RealtimeWatchdogAppliesTheSafeCommandWithinItsPeriodsAfterT
   EXPECT_TRUE(r.completed) << "a safe stop keeps the plant stepping (and reporting) to the end";
 }
 
+TEST(PeriodicDriver, RealtimeAfterAStallTheScheduleRestartsInsteadOfRushing) {
+  FakeBackend backend(sim_caps());
+  RecordingSink sink;
+  PeriodicDriver driver(backend, params(), realtime(0.02), sink);
+  FakeClock clock;
+  std::vector<Clock::time_point> published;
+  // The machine stalls for 30 ms during period 5.
+  ScriptedInbox inbox(clock, [&](std::uint64_t k) {
+        published.push_back(clock.now());
+        if (k == 5) clock.advance(std::chrono::milliseconds(30));
+        return 100us;
+      },
+      [](std::uint64_t) { return torque(0.0); });
+  const RunReport r = driver.run_realtime(clock, inbox);
+  ASSERT_EQ(published.size(), 20u);
+  EXPECT_EQ(r.schedule_slips, 1u);
+  for (std::size_t k = 7; k < published.size(); ++k)
+    EXPECT_EQ(published[k] - published[k - 1], std::chrono::milliseconds(1)) << "one period per tick again, period " << k;
+  EXPECT_EQ(r.gate.late, 1u) << "only the period of the stall: the ones after it are not rushed";
+}
+
 TEST(PeriodicDriver, RealtimeRequestedStopLatches) {
   FakeBackend backend(robot_caps());
   RecordingSink sink;

@@ -69,10 +69,12 @@ ClockMode parse_clock_mode(const std::string& name) {
 std::string RunReport::summary(double period_s) const {
   std::string text = fmt::format(
       "{} {} steps in {:.3f} s wall (real-time factor {:.2f}); late commands {} ({} before the first, longest burst {}); "
-      "rejected commands {} non-finite, {} wrong mode; stale {}, unexpected {}; failed state writes {}",
+      "rejected commands {} non-finite, {} wrong mode; stale {}, unexpected {}; failed state writes {}; "
+      "schedule restarted {} times",
       completed ? "completed" : interrupted ? "interrupted after" : "stopped after", periods, wall_s,
       static_cast<double>(periods) * period_s / std::max(wall_s, 1e-9), gate.late, gate.late_before_first, gate.max_late_burst,
-      gate.rejected_nonfinite, gate.rejected_mode, stale_commands, unexpected_commands, publish_failures);
+      gate.rejected_nonfinite, gate.rejected_mode, stale_commands, unexpected_commands, publish_failures,
+      schedule_slips);
   if (stop != StopReason::None) text += fmt::format("; safe stop ({}) from period {}", to_string(stop), stop_seq);
   if (!fault.empty()) text += "; fault: " + fault;
   return text;
@@ -238,7 +240,8 @@ RunReport PeriodicDriver::run_realtime(Clock& clock, CommandInbox& inbox) {
       std::chrono::duration<double>(options_.period_s));
   const auto deadline_after = std::chrono::duration_cast<Clock::time_point::duration>(
       std::chrono::duration<double>(options_.period_s * options_.deadline_fraction));
-  const Clock::time_point t0 = clock.now();
+  const Clock::time_point t_start = clock.now();
+  Clock::time_point t0 = t_start;  // the schedule's origin: tick k is at t0 + k period
   bool ok = read_sample();
   while (ok) {
     if (Shutdown::requested()) {
@@ -259,10 +262,21 @@ RunReport PeriodicDriver::run_realtime(Clock& clock, CommandInbox& inbox) {
       break;
     }
     ok = step(on_time ? &fresh : nullptr);
-    if (ok && !capabilities_.paced_by_device) clock.sleep_until(t0 + static_cast<Clock::time_point::rep>(k_) * period);
+    if (ok && !capabilities_.paced_by_device) {
+      // Behind by more than a period (this process, or the machine, stalled): start the schedule
+      // again from now, as a robot would go on at its own rate. Rushing the missed periods would
+      // publish states faster than any controller answers, each one late.
+      const Clock::time_point tick = t0 + static_cast<Clock::time_point::rep>(k_) * period;
+      if (clock.now() - tick > period) {
+        t0 = clock.now() - static_cast<Clock::time_point::rep>(k_) * period;
+        ++report_.schedule_slips;
+      } else {
+        clock.sleep_until(tick);
+      }
+    }
   }
   report_.gate = gate_.counters();
-  report_.wall_s = std::chrono::duration<double>(clock.now() - t0).count();
+  report_.wall_s = std::chrono::duration<double>(clock.now() - t_start).count();
   return report_;
 }
 

@@ -1,0 +1,24 @@
+#pragma once
+// Real-time scheduling for the processes of a real-time loop (the plant or bridge, the
+// controller, the emulated robot): on a loaded 2-core machine, normal scheduling let a woken
+// thread wait 10-18 ms behind others, longer than the watchdog allows.
+#include <string>
+
+namespace trep {
+
+struct RealtimeSetup {
+  bool fifo = false;    // SCHED_FIFO for this thread and every thread it creates afterwards
+  bool locked = false;  // mlockall(MCL_CURRENT | MCL_FUTURE): no page fault in the loop
+  std::string note;     // what could not be done and why ("" when both were)
+};
+
+// Call first in main, before any thread (DDS included) exists, so that every thread inherits the
+// policy. Never fails: what the system refuses (no privilege, RLIMIT_RTPRIO/MEMLOCK) is in `note`.
+RealtimeSetup enter_realtime(int priority);
+
+// The summary a program logs: "SCHED_FIFO 80, memory locked" or the warning text.
+std::string describe(const RealtimeSetup& setup, int priority);
+// Logs describe(): info when both were done, a warning otherwise.
+void log_realtime(const RealtimeSetup& setup, int priority);
+
+}  // namespace trep
