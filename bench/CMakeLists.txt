@@ -6,3 +6,8 @@ target_link_libraries(trep_bench PRIVATE trep_dds trep_controller_lib trep_plant
 target_compile_options(trep_bench PRIVATE -UNDEBUG)
 # The scenario part runs the launcher and the programs it starts.
 add_dependencies(trep_bench trep_launch trep_controller trep_trajectory trep_plant_sim)
+
+# trep_bridge_bench: the bridge's 1 kHz loop against the emulated robot beside cyclictest (rt-tests).
+add_executable(trep_bridge_bench bridge_bench.cpp)
+target_link_libraries(trep_bridge_bench PRIVATE trep_dds nlohmann_json::nlohmann_json)
+add_dependencies(trep_bridge_bench trep_launch trep_controller trep_trajectory trep_hw_bridge trep_robot_emulator)

@@ -35,7 +35,6 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   return trep::run_main("trep_controller", common, [&] {
-    if (rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::controller::ControllerNodeOptions options;
     options.law = trep::controller::parse_law(law);
@@ -46,6 +45,8 @@ int main(int argc, char** argv) {
     options.diagnostics_readers = diagnostics_readers;
     options.estimate_readers = estimate_readers;
     options.start_timeout_s = start_timeout_s;
+    // After every check, before the first DDS thread: they all inherit the policy.
+    if (rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     trep::controller::ControllerNode node(model.params, options, common.dds());
     return node.run();
   });

@@ -34,7 +34,7 @@ std::string plant_keys() {
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"model", "qos", "domain_id", "clock", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"model", "qos", "domain_id", "clock", "rt_priority", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -42,6 +42,8 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
   c.domain_id = static_cast<int>(doc.get_int("domain_id", 0));
   if (c.domain_id < 0 || c.domain_id > 232) doc["domain_id"].fail("expected a domain id in 0..232");
   c.clock = doc.has("clock") ? doc["clock"].as_choice({"lockstep", "realtime"}) : "lockstep";
+  c.rt_priority = static_cast<int>(doc.get_int("rt_priority", 80));
+  if (c.rt_priority != 0 && (c.rt_priority < 2 || c.rt_priority > 98)) doc["rt_priority"].fail("expected 0 (off) or 2..98");
   c.plant = doc.get_string("plant", "sim");
   try {
     plant_process(c.plant);

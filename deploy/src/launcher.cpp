@@ -214,8 +214,9 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
       fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   // The other half of a real-time loop: scheduled like the plant (one step below it).
-  if ((run.clock.empty() ? config.clock : run.clock) == "realtime")
-    controller_args.insert(controller_args.end(), {"--rt-priority", "79"});
+  const bool realtime = (run.clock.empty() ? config.clock : run.clock) == "realtime";
+  if (realtime && config.rt_priority > 0)
+    controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
   graph.start("controller", command("controller/trep_controller", controller_args), env);
   supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
     graph.check();
@@ -227,7 +228,8 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   const std::string clock = run.clock.empty() ? config.clock : run.clock;
   const PlantProcess& plant = plant_process(config.plant);
   std::vector<std::string> plant_args = {"--clock", clock, "--expect-readers", std::to_string(state_readers),
-                                         "--start-timeout", fmt::format("{}", config.start_timeout_s)};
+                                         "--start-timeout", fmt::format("{}", config.start_timeout_s),
+                                         "--rt-priority", std::to_string(config.rt_priority)};
   if (plant.hardware) {
     const HwConfig& hw = config.hw;
     std::string robot = hw.robot, bind = hw.bind;
@@ -241,6 +243,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
                                            "--bridge", bind, "--port", std::to_string(robot_port), "--log",
                                            (std::filesystem::path(config.output_dir) / (run.name + "_emulator.csv")).string()};
       if (clock == "lockstep") emulator.insert(emulator.end(), {"--paced", "--paced-timeout", fmt::format("{}", hw.paced_timeout_s)});
+      emulator.insert(emulator.end(), {"--rt-priority", std::to_string(config.rt_priority > 0 ? config.rt_priority + 1 : 0)});
       if (!hw.emulator_initial_q_deg.empty())
         emulator.insert(emulator.end(), {"--initial-q-deg", fmt::format("{:.17g},{:.17g},{:.17g}", hw.emulator_initial_q_deg[0],
                                                                         hw.emulator_initial_q_deg[1], hw.emulator_initial_q_deg[2])});

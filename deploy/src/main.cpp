@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
   std::string bin_dir, output_dir, law, clock, plant, device, log_level;
-  int domain = -1;
+  int domain = -1, rt_priority = -1;
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
   app.add_option("--bin-dir", bin_dir, "build tree holding the process executables (default: this program's)");
@@ -24,6 +24,10 @@ int main(int argc, char** argv) {
   app.add_option("--plant", plant, "the plant process: " + trep::deploy::plant_keys() + " (overrides plant)");
   app.add_option("--device", device, "hw: emulator (start trep_robot_emulator too) or robot (overrides hw.emulator)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")->check(CLI::PositiveNumber);
+  app.add_option("--rt-priority", rt_priority,
+                 "real-time runs: SCHED_FIFO priority of the plant, the controller one below, the emulator one above "
+                 "(overrides rt_priority, default 80; 0: normal scheduling)")
+      ->check(CLI::Range(0, 98));
   app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
   bool no_logger = false, no_plots = false;
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
@@ -77,6 +81,10 @@ int main(int argc, char** argv) {
       config.identify_friction_from.clear();
     }
     if (no_plots) config.plots = false;
+    if (rt_priority >= 0) {
+      if (rt_priority == 1) throw std::invalid_argument("--rt-priority: expected 0 (off) or 2..98, got 1");
+      config.rt_priority = rt_priority;
+    }
     if (domain >= 0) {
       config.domain_id = domain;
     } else if (std::getenv("TREP_DOMAIN") != nullptr) {

@@ -98,8 +98,6 @@ int main(int argc, char** argv) {
     trep::plant::require_finite("--settle", bridge.settle_s);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
-    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
-      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);
     bridge.estimator = trep::hw_bridge::load_state_estimator_config(device_file);
     auto endpoint = [](const char* flag, const std::string& text) {
@@ -115,6 +113,9 @@ int main(int argc, char** argv) {
     bridge.home_q_rad = model.initial_state.q;
     trep::hw_bridge::BridgeBackend backend(bridge);
 
+    // After every check, before the first DDS thread: they all inherit the policy.
+    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
+      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     trep::dds::Participant participant("trep_hw_bridge", common.dds());
     trep::dds::Writer<trep::BridgeStatus, trep::BridgeStatusPubSubType> status_writer(
         participant, trep::dds::kBridgeStatusTopic, trep::dds::kLatchedWriterProfile);

@@ -69,7 +69,6 @@ int main(int argc, char** argv) {
     if (app.count("--seed")) config.seed = static_cast<std::uint64_t>(seed);
     if (app.count("--delay-us")) config.delay_s = delay_us * 1e-6;
     if (app.count("--loss")) config.loss_probability = loss;
-    if (!paced && rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     if (app.count("--paced-timeout")) {
       if (!std::isfinite(paced_timeout_s)) throw std::runtime_error("--paced-timeout: expected a finite number");
       config.paced_timeout_s = paced_timeout_s;
@@ -99,6 +98,7 @@ int main(int argc, char** argv) {
                 emulator.local().to_string().c_str(), options.bridge.to_string().c_str(),
                 paced ? "paced" : "real time", model.control_period_s, config.delay_s * 1e6, config.loss_probability);
     std::fflush(stdout);
+    if (!paced && rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     emulator.run();
     std::printf("%s: summary %s\n", name.c_str(), emulator.summary().c_str());
     std::fflush(stdout);

@@ -28,12 +28,13 @@ int main(int argc, char** argv) {
     trep::plant::require_finite("--base-x0", base_x0);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
-    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
-      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     sim.velocity_servo = model.velocity_servo;
     trep::model::RobotState initial = model.initial_state;
     if (app.count("--base-x0")) initial.base_x_m = base_x0;
     trep::plant_sim::SimBackend backend(model.params, sim, initial, model.control_period_s);
+    // After every check, before the first DDS thread: they all inherit the policy.
+    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
+      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     trep::dds::Participant participant("trep_plant_sim", common.dds());
     return trep::plant::run_plant_node(backend, model.params, options, participant);
   });

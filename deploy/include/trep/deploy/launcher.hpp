@@ -35,6 +35,7 @@ struct LaunchConfig {
   std::string qos_file;
   int domain_id = 0;
   std::string clock = "lockstep";
+  int rt_priority = 80;  // real-time runs: SCHED_FIFO of the plant (controller one below, emulator one above); 0 off
   std::string plant = "sim";         // a PlantProcess key
   HwConfig hw;
   std::string output_dir;
