@@ -1,8 +1,8 @@
 // trep_bridge_bench: the hardware bridge's real-time loop against the emulated robot at 1 kHz, for
 // a long run, beside cyclictest (Debian rt-tests) in the same run as the machine's own timer floor.
 // Prints, per scheduling (SCHED_FIFO, then normal): the bridge's period jitter p50/p99/max (from
-// trep/bridge/status), its sensor-in to command-out latency, the late fraction (from the run's
-// metrics), and cyclictest's latency p50/p99/max; target: bridge p99 jitter <= 2x cyclictest's p99.
+// trep/bridge/status), its sensor-in to command-out latency, the late fraction (from the plant's
+// states), and cyclictest's latency p50/p99/max; target: bridge p99 jitter <= 2x cyclictest's p99.
 #include <fmt/format.h>
 #include <trepPubSubTypes.h>
 
@@ -61,7 +61,8 @@ std::optional<Percentiles> read_cyclictest_histogram(const std::string& path) {
   return Percentiles{percentile(0.5), percentile(0.99), static_cast<double>(max_us)};
 }
 
-// The newest trep/bridge/status of the run (latched: the final one arrives even after the bridge is gone).
+// The newest trep/bridge/status of the run (latched: the final one arrives even after the bridge is
+// gone) and the plant's late count, read best-effort so that the bench never holds the bridge.
 class StatusWatcher {
  public:
   explicit StatusWatcher(int domain)
@@ -70,17 +71,28 @@ class StatusWatcher {
                 [this](const trep::BridgeStatus& s, const auto&) {
                   std::lock_guard<std::mutex> lock(mutex_);
                   if (!last_ || s.periods() >= last_->periods()) last_ = s;
+                }),
+        states_(participant_, trep::dds::kPlantStateTopic, trep::dds::kStreamBestEffortReaderProfile,
+                [this](const trep::PlantState& s, const auto&) {
+                  std::lock_guard<std::mutex> lock(mutex_);
+                  late_ = std::max<std::uint64_t>(late_, s.late_commands());
                 }) {}
   std::optional<trep::BridgeStatus> last() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return last_;
   }
+  std::uint64_t late() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return late_;
+  }
 
  private:
   mutable std::mutex mutex_;
   std::optional<trep::BridgeStatus> last_;
+  std::uint64_t late_ = 0;
   trep::dds::Participant participant_;
   trep::dds::Reader<trep::BridgeStatus, trep::BridgeStatusPubSubType> reader_;
+  trep::dds::Reader<trep::PlantState, trep::PlantStatePubSubType> states_;
 };
 
 struct Result {
@@ -88,7 +100,8 @@ struct Result {
   bool ok = false;
   std::string error;
   Percentiles jitter_us, latency_us, cyclictest_us;
-  std::uint64_t periods = 0, late_periods = 0, skipped = 0, lost = 0;
+  std::uint64_t periods = 0, late_periods = 0, skipped = 0, lost = 0, robot_watchdog_trips = 0;
+  std::string final_state;
   double late_fraction = 0;
   bool target_met = false;
 };
@@ -102,11 +115,12 @@ Result run_once(const std::string& bin_dir, int domain, double duration_s, int r
   const int circles = std::max(1, static_cast<int>(std::ceil(duration_s / 3.0)));
   for (int i = 0; i < circles; ++i)
     plan += "  - arc: {centre_offset: [-0.0696268178, -0.0072184656], sweep_deg: 360, duration_s: 3.0}\n";
+  plan += "  - hold: {duration_s: 1.0}\n";  // the metrics' hold window
   std::ofstream(dir.file("plan.yaml")) << plan;
   std::ofstream(dir.file("deploy.yaml")) << fmt::format(
       "model: model/trep_r.yaml\nqos: deploy/qos.xml\nclock: realtime\nrt_priority: {}\nplant: hw\n"
       "hw: {{emulator: true}}\noutput_dir: {}\ntrajectory: {{plan: {}}}\nlogger: {{enabled: false}}\nplots: false\n"
-      "run_timeout_s: {}\nruns:\n  - law: pivs_velocity\n",
+      "run_timeout_s: {}\nruns:\n  - law: pivs_velocity\n    allow_safe_stop: true\n",
       rt_priority, dir.path(), dir.file("plan.yaml"), duration_s * 3 + 60);
 
   StatusWatcher status(domain);
@@ -138,16 +152,16 @@ Result run_once(const std::string& bin_dir, int domain, double duration_s, int r
                       : "no trep/bridge/status received";
     return r;
   }
-  const json metrics = json::parse(std::ifstream(dir.file("metrics.json")));
-  const json& run = metrics.at("pivs_velocity");
   r.cyclictest_us = *cyclic;
   r.jitter_us = {s->jitter_p50_us(), s->jitter_p99_us(), s->jitter_max_us()};
   r.latency_us = {s->latency_p50_us(), s->latency_p99_us(), s->latency_max_us()};
   r.periods = s->periods();
   r.skipped = s->packets_skipped();
   r.lost = s->packets_lost();
-  r.late_periods = run.value("late_periods", std::uint64_t{0});
-  const double plan_periods = circles * 3.0 * 1000;
+  r.robot_watchdog_trips = s->watchdog_trips();
+  r.final_state = s->reason();
+  r.late_periods = status.late();
+  const double plan_periods = (circles * 3.0 + 1.0) * 1000;
   r.late_fraction = static_cast<double>(r.late_periods) / plan_periods;
   r.target_met = r.jitter_us.p99 <= 2 * r.cyclictest_us.p99;
   r.ok = true;
@@ -191,14 +205,16 @@ int main(int argc, char** argv) {
                 r.scheduling.c_str(), r.jitter_us.p50, r.jitter_us.p99, r.jitter_us.max, r.latency_us.p50,
                 r.latency_us.p99, r.latency_us.max, 100 * r.late_fraction, r.cyclictest_us.p50, r.cyclictest_us.p99,
                 r.cyclictest_us.max, r.target_met ? "met" : "NOT met");
-    std::printf("%-14s   %llu periods, %llu late, %llu skipped (behind), %llu lost\n", "",
-                static_cast<unsigned long long>(r.periods), static_cast<unsigned long long>(r.late_periods),
-                static_cast<unsigned long long>(r.skipped), static_cast<unsigned long long>(r.lost));
+    std::printf("%-14s   %llu periods, %llu late, %llu skipped (behind), %llu lost, robot watchdog trips %llu; bridge: %s\n",
+                "", static_cast<unsigned long long>(r.periods), static_cast<unsigned long long>(r.late_periods),
+                static_cast<unsigned long long>(r.skipped), static_cast<unsigned long long>(r.lost),
+                static_cast<unsigned long long>(r.robot_watchdog_trips), r.final_state.c_str());
     std::fflush(stdout);
     out[priority > 0 ? "sched_fifo" : "normal"] = {
         {"bridge_jitter_us", r.jitter_us.to_json()},   {"bridge_latency_us", r.latency_us.to_json()},
         {"cyclictest_us", r.cyclictest_us.to_json()},  {"late_fraction", r.late_fraction},
         {"periods", r.periods},                        {"skipped", r.skipped},
+        {"robot_watchdog_trips", r.robot_watchdog_trips}, {"bridge_final_reason", r.final_state},
         {"target", "bridge jitter p99 <= 2 x cyclictest p99"}, {"target_met", r.target_met},
         {"duration_s", duration_s}};
   }

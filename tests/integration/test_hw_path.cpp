@@ -31,6 +31,7 @@ constexpr int kDomainSilent = 85;
 constexpr int kDomainEstop = 86;
 constexpr int kDomainJointLimit = 87;
 constexpr int kDomainTorqueRefused = 88;
+constexpr int kDomainHoming = 90;
 constexpr int kWatchdogPeriods = 10;  // the bridge's (driver's) and the emulated robot's
 
 std::string endpoint(int port) { return "127.0.0.1:" + std::to_string(port); }
@@ -354,6 +355,36 @@ TEST(HwPath, TorqueCommandsAreRefused) {
   for (std::size_t row = 0; row < log.rows.size(); ++row)
     ASSERT_EQ(log.at(row, "enable_bits") == 7 && log.vec(row, "dq_ref").norm() > 0, false)
         << "no controller command reached the robot, row " << row;
+}
+
+// The robot starts away from the plan's start posture: the bridge tares the gauge (finding the
+// emulator's true offset of 1234 counts), homes the arm to q0 slowly, and only then runs.
+TEST(HwPath, BridgeTaresAndHomesBeforeTheRun) {
+  HwGraph g(kDomainHoming, "pivs_velocity", "lockstep", {}, {"--initial-q-deg", "134.6,-106.2,99.0"});
+  const auto status = g.bridge().wait_for(std::chrono::seconds(90));
+  ASSERT_TRUE(status);
+  EXPECT_EQ(*status, 0) << g.bridge_err();
+  const std::string err = g.bridge_err();
+  std::smatch offset;
+  ASSERT_TRUE(std::regex_search(err, offset, std::regex("strain gauge tared: offset ([0-9.]+) counts"))) << err;
+  EXPECT_NEAR(std::stod(offset[1]), 1234.0, 1.0) << "the emulator's true offset";
+  EXPECT_NE(err.find("bridge ready: homed at [139.60 -111.20 103.00] deg"), std::string::npos) << err;
+  g.emulator().stop();
+  const Log log = g.emulator_log();
+  const trep::model::Vec3 q0(139.6, -111.2, 103.0);
+  double max_rate = 0;
+  std::size_t run_start = 0;
+  for (std::size_t row = 0; row < log.rows.size(); ++row) {
+    const trep::model::Vec3 q = log.vec(row, "q") * 180 / M_PI;
+    if ((q - q0).cwiseAbs().maxCoeff() < 0.06 && log.vec(row, "dq_ref").isZero()) {
+      run_start = row;
+      break;
+    }
+    max_rate = std::max(max_rate, log.vec(row, "dq_ref").cwiseAbs().maxCoeff());
+  }
+  ASSERT_GT(run_start, 0u) << "the arm never reached q0 at rest";
+  EXPECT_GT(max_rate, 0.1) << "it did move";
+  EXPECT_LE(max_rate, 0.2 + 1e-9) << "no faster than homing.max_rate_rad_s";
 }
 
 TEST(HwPath, BridgeBadInputIsOneLineAndExit2) {
