@@ -16,7 +16,7 @@ namespace {
 
 // Paced: an unanswered sensor packet goes out again this often (the bridge may not listen yet).
 constexpr std::int64_t kPacedResendNs = 50'000'000;
-constexpr int kDelayedSubsteps = 4;
+constexpr int kDelayedSubsteps = 2;
 
 using Clock = std::chrono::steady_clock;
 
@@ -55,7 +55,7 @@ struct RobotEmulator::Impl {
     model::RobotState initial = m.initial_state;
     if (o.initial_q_rad) initial.q = *o.initial_q_rad;
     plant.reset(initial);
-    // One integration per period; with a transport delay, quarters, so delayed packets leave on time.
+    // One integration per period; with a transport delay, halves, so delayed packets leave nearly on time.
     substeps = delay_ns > 0 ? kDelayedSubsteps : 1;
     if (o.duration_s > 0) max_periods = static_cast<std::uint64_t>(std::llround(o.duration_s / m.control_period_s));
   }

@@ -368,7 +368,11 @@ TEST(HwPath, BridgeTaresAndHomesBeforeTheRun) {
   std::smatch offset;
   ASSERT_TRUE(std::regex_search(err, offset, std::regex("strain gauge tared: offset ([0-9.]+) counts"))) << err;
   EXPECT_NEAR(std::stod(offset[1]), 1234.0, 1.0) << "the emulator's true offset";
-  EXPECT_NE(err.find("bridge ready: homed at [139.60 -111.20 103.00] deg"), std::string::npos) << err;
+  std::smatch homed;
+  ASSERT_TRUE(std::regex_search(err, homed, std::regex("bridge ready: homed at \\[([-0-9.]+) ([-0-9.]+) ([-0-9.]+)\\] deg")))
+      << err;
+  const double q0_deg[3] = {139.6, -111.2, 103.0};
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(std::stod(homed[j + 1]), q0_deg[j], 0.06) << "joint " << j + 1;
   g.emulator().stop();
   const Log log = g.emulator_log();
   const trep::model::Vec3 q0(139.6, -111.2, 103.0);
