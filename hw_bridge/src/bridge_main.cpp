@@ -11,7 +11,6 @@
 
 #include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
-#include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/hw_bridge/bridge_backend.hpp"
 #include "trep/plant/plant_node.hpp"
@@ -85,10 +84,6 @@ int main(int argc, char** argv) {
   app.add_option("--paced-receive-timeout", bridge.paced_receive_timeout_s,
                  "a paced robot (no clock of its own) is silent after this many seconds (default 5)")
       ->check(CLI::PositiveNumber);
-  int rt_priority = 80;
-  app.add_option("--rt-priority", rt_priority,
-                 "realtime: SCHED_FIFO priority and locked memory for every thread (default 80; 0: normal scheduling)")
-      ->check(CLI::Range(0, 99));
   app.add_option("--settle", bridge.settle_s, "seconds held at rest after homing, before the run (default 0.5)")
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
@@ -114,8 +109,7 @@ int main(int argc, char** argv) {
     trep::hw_bridge::BridgeBackend backend(bridge);
 
     // After every check, before the first DDS thread: they all inherit the policy.
-    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
-      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
+    trep::plant::enter_realtime_scheduling(options);
     trep::dds::Participant participant("trep_hw_bridge", common.dds());
     trep::dds::Writer<trep::BridgeStatus, trep::BridgeStatusPubSubType> status_writer(
         participant, trep::dds::kBridgeStatusTopic, trep::dds::kLatchedWriterProfile);

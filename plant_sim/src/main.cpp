@@ -1,6 +1,5 @@
 // trep_plant_sim: the Simbody stand-in for TREP-R behind the plant seam (components/plant).
 #include "trep/components/app.hpp"
-#include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/plant/plant_node.hpp"
 #include "trep/plant_sim/sim_backend.hpp"
@@ -15,10 +14,6 @@ int main(int argc, char** argv) {
   std::string clock = "lockstep";
   double base_x0 = 0;
   trep::plant::add_plant_node_flags(app, options, clock);
-  int rt_priority = 80;
-  app.add_option("--rt-priority", rt_priority,
-                 "realtime: SCHED_FIFO priority and locked memory for every thread (default 80; 0: normal scheduling)")
-      ->check(CLI::Range(0, 99));
   app.add_option("--accuracy", sim.integrator_accuracy, "integrator accuracy (default 1e-8)")
       ->check(CLI::PositiveNumber);
   app.add_option("--base-x0", base_x0, "initial base deflection [m] (default: the model's)");
@@ -33,8 +28,7 @@ int main(int argc, char** argv) {
     if (app.count("--base-x0")) initial.base_x_m = base_x0;
     trep::plant_sim::SimBackend backend(model.params, sim, initial, model.control_period_s);
     // After every check, before the first DDS thread: they all inherit the policy.
-    if (options.driver.clock == trep::plant::ClockMode::Realtime && rt_priority > 0)
-      trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
+    trep::plant::enter_realtime_scheduling(options);
     trep::dds::Participant participant("trep_plant_sim", common.dds());
     return trep::plant::run_plant_node(backend, model.params, options, participant);
   });

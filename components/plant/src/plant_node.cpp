@@ -10,6 +10,7 @@
 
 #include "trep/components/convert.hpp"
 #include "trep/components/exit_guard.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
 
 namespace trep::plant {
@@ -89,6 +90,15 @@ void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string&
   app.add_option("--watchdog-periods", driver.watchdog_periods,
                  "realtime: periods without a fresh command before the safe stop latches (default 10, 0 off)")
       ->check(CLI::Range(0, 1000));
+  app.add_option("--rt-priority", options.rt_priority,
+                 fmt::format("realtime: SCHED_FIFO priority and locked memory for every thread (default {}; 0: normal "
+                             "scheduling)", options.rt_priority))
+      ->check(CLI::Range(0, 99));
+}
+
+void enter_realtime_scheduling(const PlantNodeOptions& options) {
+  if (options.driver.clock == ClockMode::Realtime && options.rt_priority > 0)
+    log_realtime(enter_realtime(options.rt_priority), options.rt_priority);
 }
 
 void require_finite(const char* flag, double value) {

@@ -19,6 +19,7 @@ struct PlantNodeOptions {
   DriverOptions driver;
   int expect_state_readers = 1;   // matched before the first state goes out
   double start_timeout_s = 30;
+  int rt_priority = 80;           // real time: SCHED_FIFO priority of every thread (0: normal scheduling)
   // Called once the run is over and the backend deactivated, before the DDS teardown (which is
   // bounded: see exit_guard.hpp): a plant's own last words (the bridge's final status).
   std::function<void()> on_finished;
@@ -40,6 +41,9 @@ void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string&
 void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock, double period_s);
 // Throws std::invalid_argument "FLAG: expected a finite number" unless `value` is finite.
 void require_finite(const char* flag, double value);
+// Real time with rt_priority > 0: SCHED_FIFO and locked memory (components/realtime.hpp), logged.
+// Call after every input check and before the participant, so that every DDS thread inherits it.
+void enter_realtime_scheduling(const PlantNodeOptions& options);
 
 // Exit code of a run that ended in a fault or a safe stop.
 inline constexpr int kExitSafeStop = 3;
