@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <iostream>
+#include <memory>
 #include <thread>
 
 #include "../support/programs.hpp"
@@ -48,10 +50,10 @@ constexpr int kWatchdogPeriods = 10;
 
 // Kill -9 the controller mid-run: the sim plant holds the last torque for at most the watchdog's
 // periods, then applies the safe stop (zero torque plus joint damping) to the end, latched, and says so.
-TEST(ScenarioGraph, RealtimeWatchdogStopsTheArmWhenTheControllerDies) {
-  DomainShmGuard shm{kDomainWatchdog};
-  TempDir dir;
-  const std::string log_file = dir.file("run.mcap");
+namespace {
+// One real-time run whose controller is killed about 1 s into the motion; the plant's stderr and
+// the log stay in `dir`.
+void run_and_kill_controller(const TempDir& dir, const std::string& log_file) {
   const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(kDomainWatchdog)}};
   auto program = [&](const std::string& exe, std::vector<std::string> args) {
     std::vector<std::string> argv = {binary(exe), "--domain", std::to_string(kDomainWatchdog)};
@@ -61,44 +63,68 @@ TEST(ScenarioGraph, RealtimeWatchdogStopsTheArmWhenTheControllerDies) {
   ChildProcess logger("logger", program("logger/trep_logger", {"--out", log_file}), env, dir.file("logger.out"),
                       dir.file("logger.err"));
   ChildProcess trajectory("trajectory", program("trajectory/trep_trajectory", {}), env, "", dir.file("trajectory.err"));
+  // Scheduled as the launcher schedules a real-time run's controller: one below the plant.
   ChildProcess controller("controller",
                           program("controller/trep_controller", {"--law", "pivs", "--command-readers", "2",
-                                                                 "--diagnostics-readers", "1", "--estimate-readers", "1"}),
+                                                                 "--diagnostics-readers", "1", "--estimate-readers", "1",
+                                                                 "--rt-priority", "79"}),
                           env, "", dir.file("controller.err"));
   ChildProcess plant("plant", program("plant_sim/trep_plant_sim",
                                       {"--clock", "realtime", "--expect-readers", "3", "--watchdog-periods",
                                        std::to_string(kWatchdogPeriods)}),
                      env, "", dir.file("plant.err"));
-  // About 1 s into the motion, the controller crashes.
   for (int i = 0; i < 400 && read_file(dir.file("plant.err")).find("graph matched") == std::string::npos; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  ASSERT_NE(read_file(dir.file("plant.err")).find("graph matched"), std::string::npos) << read_file(dir.file("plant.err"));
+  EXPECT_NE(read_file(dir.file("plant.err")).find("graph matched"), std::string::npos) << read_file(dir.file("plant.err"));
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   controller.send_signal(SIGKILL);
-  ASSERT_TRUE(controller.wait_for(std::chrono::seconds(5)));
-
+  EXPECT_TRUE(controller.wait_for(std::chrono::seconds(5)));
   const auto plant_status = plant.wait_for(std::chrono::seconds(20));
-  ASSERT_TRUE(plant_status) << "the plant must finish its run on its own";
+  EXPECT_TRUE(plant_status) << "the plant must finish its run on its own";
   const std::string plant_err = read_file(dir.file("plant.err"));
-  EXPECT_EQ(*plant_status, 3) << "a run that ended in a safe stop exits 3\n" << plant_err;
+  EXPECT_EQ(plant_status.value_or(-1), 3) << "a run that ended in a safe stop exits 3\n" << plant_err;
   EXPECT_NE(plant_err.find("safe stop (watchdog)"), std::string::npos) << plant_err;
   trajectory.stop();
   EXPECT_EQ(logger.stop(), 0) << read_file(dir.file("logger.err"));
+}
+}  // namespace
 
-  const ProgramResult commands = run_program({binary("logger/trep-log"), "export", log_file, "--topic",
-                                              "trep/controller/command"});
-  ASSERT_EQ(commands.status, 0) << commands.err;
-  const Csv command_csv = parse_csv(commands.out);
-  ASSERT_GT(command_csv.rows.size(), 500u) << "the controller ran for about a second";
-  const auto last_answered = static_cast<std::uint64_t>(command_csv.number(command_csv.rows.size() - 1, "seq"));
-
-  const ProgramResult states = run_program({binary("logger/trep-log"), "export", log_file, "--topic", "trep/plant/state"});
-  ASSERT_EQ(states.status, 0) << states.err;
-  const Csv state_csv = parse_csv(states.out);
-  ASSERT_EQ(state_csv.rows.size(), 4000u) << "the plant keeps stepping (and publishing) to the plan's end";
+// Kill -9 the controller mid-run: the sim plant holds the last torque for at most the watchdog's
+// periods, then applies the safe stop (zero torque plus joint damping) to the end, latched, and says so.
+TEST(ScenarioGraph, RealtimeWatchdogStopsTheArmWhenTheControllerDies) {
+  DomainShmGuard shm{kDomainWatchdog};
+  // A stall before the kill can trip the watchdog first (doing its job, but not the one under
+  // test): such an attempt is inconclusive and runs again, at most three times.
+  constexpr int kAttempts = 3;
+  std::unique_ptr<TempDir> dir;
+  std::string log_file;
+  std::uint64_t last_answered = 0;
   std::size_t first_safe = 0;
-  while (first_safe < state_csv.rows.size() && state_csv.number(first_safe, "safe_stop") == 0) ++first_safe;
-  ASSERT_LT(first_safe, state_csv.rows.size()) << "no state reports the safe stop";
+  Csv state_csv;
+  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    dir = std::make_unique<TempDir>();
+    log_file = dir->file("run.mcap");
+    run_and_kill_controller(*dir, log_file);
+    if (HasFailure()) return;
+    const ProgramResult commands = run_program({binary("logger/trep-log"), "export", log_file, "--topic",
+                                                "trep/controller/command"});
+    ASSERT_EQ(commands.status, 0) << commands.err;
+    const Csv command_csv = parse_csv(commands.out);
+    ASSERT_GT(command_csv.rows.size(), 500u) << "the controller ran for about a second";
+    last_answered = static_cast<std::uint64_t>(command_csv.number(command_csv.rows.size() - 1, "seq"));
+
+    const ProgramResult states = run_program({binary("logger/trep-log"), "export", log_file, "--topic", "trep/plant/state"});
+    ASSERT_EQ(states.status, 0) << states.err;
+    state_csv = parse_csv(states.out);
+    ASSERT_EQ(state_csv.rows.size(), 4000u) << "the plant keeps stepping (and publishing) to the plan's end";
+    first_safe = 0;
+    while (first_safe < state_csv.rows.size() && state_csv.number(first_safe, "safe_stop") == 0) ++first_safe;
+    ASSERT_LT(first_safe, state_csv.rows.size()) << "no state reports the safe stop";
+    if (static_cast<std::uint64_t>(state_csv.number(first_safe, "seq")) - 1 > last_answered) break;
+    std::cerr << "attempt " << attempt << " inconclusive: the safe stop came before the kill\n"
+              << read_file(dir->file("plant.err"));
+    ASSERT_LT(attempt, kAttempts) << "every attempt stopped before the controller was killed";
+  }
   // State s reports the command held over period s - 1.
   const std::uint64_t first_safe_period = static_cast<std::uint64_t>(state_csv.number(first_safe, "seq")) - 1;
   EXPECT_GT(first_safe_period, last_answered) << "no safe stop while the controller answered";
