@@ -47,7 +47,10 @@ class HwGraph {
     const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(domain)}};
     const int rp = robot_port(domain);
     trajectory_ = start("trajectory", {binary("trajectory/trep_trajectory")}, env);
-    controller_ = start("controller", {binary("controller/trep_controller"), "--law", law}, env);
+    std::vector<std::string> controller = {binary("controller/trep_controller"), "--law", law};
+    // Scheduled as the launcher schedules a real-time run's controller: one below the bridge.
+    if (clock == "realtime") controller.insert(controller.end(), {"--rt-priority", "79"});
+    controller_ = start("controller", controller, env);
     std::vector<std::string> emulator = {binary("hw_bridge/trep_robot_emulator"), "--bridge", endpoint(rp + 1), "--port",
                                          std::to_string(rp), "--log", dir_.file("emulator.csv")};
     if (clock == "lockstep") emulator.insert(emulator.end(), {"--paced", "--paced-timeout", "10"});
@@ -193,13 +196,25 @@ TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
 
 // Kill -9 the bridge: the robot stops itself within its own watchdog.
 TEST(HwPath, BridgeKilledTheRobotStopsItself) {
-  HwGraph g(kDomainBridgeKilled, "pivs_velocity", "realtime");
-  ASSERT_TRUE(g.wait_for_bridge("bridge running")) << g.bridge_err();
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
-  g.bridge().send_signal(SIGKILL);
-  ASSERT_TRUE(g.bridge().wait_for(std::chrono::seconds(5)));
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  g.emulator().stop();
+  // As for the controller's kill: an attempt a load stall stopped before the kill runs again.
+  constexpr int kAttempts = 3;
+  std::unique_ptr<HwGraph> graph;
+  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    graph = std::make_unique<HwGraph>(kDomainBridgeKilled, "pivs_velocity", "realtime");
+    HwGraph& g = *graph;
+    ASSERT_TRUE(g.wait_for_bridge("bridge running")) << g.bridge_err();
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    const bool stopped_before = g.bridge_err().find("bridge fault") != std::string::npos;
+    g.bridge().send_signal(SIGKILL);
+    ASSERT_TRUE(g.bridge().wait_for(std::chrono::seconds(5)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    g.emulator().stop();
+    if (!stopped_before) break;
+    std::cerr << "attempt " << attempt << " inconclusive: the run stopped before the kill\n" << g.bridge_err();
+    ASSERT_LT(attempt, kAttempts) << "every attempt stopped before the bridge was killed";
+    graph.reset();
+  }
+  HwGraph& g = *graph;
   const Log log = g.emulator_log();
   std::size_t last_command = 0;
   for (std::size_t row = 0; row < log.rows.size(); ++row)
