@@ -214,8 +214,8 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
       fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   // The other half of a real-time loop: scheduled like the plant (one step below it).
-  const bool realtime = (run.clock.empty() ? config.clock : run.clock) == "realtime";
-  if (realtime && config.rt_priority > 0)
+  const std::string& clock = run_clock(config, run);
+  if (clock == "realtime" && config.rt_priority > 0)
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
   graph.start("controller", command("controller/trep_controller", controller_args), env);
   supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
@@ -225,7 +225,6 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
 
   // The controller, the trajectory (its first sample) and the logger read the state.
   const int state_readers = 2 + logger_readers;
-  const std::string clock = run.clock.empty() ? config.clock : run.clock;
   const PlantProcess& plant = plant_process(config.plant);
   std::vector<std::string> plant_args = {"--clock", clock, "--expect-readers", std::to_string(state_readers),
                                          "--start-timeout", fmt::format("{}", config.start_timeout_s),
@@ -307,7 +306,7 @@ int launch(const LaunchConfig& config) {
   const std::string identified_file = (std::filesystem::path(config.output_dir) / "friction.yaml").string();
   for (const RunSpec& run : config.runs) {
     spdlog::info("run '{}' ({}): domain {}, clock {}, plant {}", run.name, run.law, config.domain_id,
-                 run.clock.empty() ? config.clock : run.clock, config.plant);
+                 run_clock(config, run), config.plant);
     try {
       const std::string friction = friction_file_for(run, identified_file, config.output_dir);
       const RunResult r = run_once(config, model, run, friction);

@@ -180,10 +180,14 @@ BridgeBackend::Receive BridgeBackend::receive(std::chrono::nanoseconds timeout) 
   return Receive::Timeout;
 }
 
+std::uint64_t BridgeBackend::drain() {
+  std::uint64_t drained = 0;
+  while (receive(0ns) == Receive::Packet) ++drained;
+  return drained;
+}
+
 BridgeBackend::Receive BridgeBackend::receive_newest(std::chrono::nanoseconds timeout) {
-  bool any = false;
-  while (receive(0ns) == Receive::Packet) any = true;
-  return any ? Receive::Packet : receive(timeout);
+  return drain() > 0 ? Receive::Packet : receive(timeout);
 }
 
 bool BridgeBackend::answer(const model::Vec3& dq_rad_s, std::uint8_t enable_bits) {
@@ -385,8 +389,7 @@ Status BridgeBackend::advance() {
   }
   // Behind the robot (this process was descheduled): answer only the newest packet, as an answer
   // to an older one would come too late to be applied. The skipped ones still feed the estimator.
-  if (!paced_)
-    while (receive(0ns) == Receive::Packet) ++overrun_packets_;
+  if (!paced_) overrun_packets_ += drain();
   return Status::Ok;
 }
 

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 #include <atomic>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <regex>
@@ -101,6 +102,30 @@ std::size_t first_enabled_row(const Log& log) {
   return log.rows.size();
 }
 
+// A real-time graph on `domain` in which, `after` into the run, `kill` strikes (and waits for what
+// it needs). On a loaded 2-core machine a stall before the kill can stop the run first (a safety
+// doing its job, but not the one under test): such an attempt is inconclusive and runs again, at
+// most three times. Returns the conclusive attempt's graph; nullptr after a failed expectation.
+std::unique_ptr<HwGraph> kill_mid_run(int domain, std::chrono::milliseconds after,
+                                      const std::function<void(HwGraph&)>& kill) {
+  constexpr int kAttempts = 3;
+  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    auto graph = std::make_unique<HwGraph>(domain, "pivs_velocity", "realtime");
+    if (!graph->wait_for_bridge("bridge running")) {
+      ADD_FAILURE() << graph->bridge_err();
+      return nullptr;
+    }
+    std::this_thread::sleep_for(after);
+    const bool stopped_before = graph->bridge_err().find("bridge fault") != std::string::npos;
+    kill(*graph);
+    if (::testing::Test::HasFailure()) return nullptr;
+    if (!stopped_before) return graph;
+    std::cerr << "attempt " << attempt << " inconclusive: the run stopped before the kill\n" << graph->bridge_err();
+  }
+  ADD_FAILURE() << "every attempt stopped before the kill";
+  return nullptr;
+}
+
 }  // namespace
 
 // The main job's hardware runs, lockstep (the emulator paced by the bridge's answers): PIVS through
@@ -144,25 +169,14 @@ TEST(HwPath, PivsVelocityThroughTheBridgeAndTheEmulator) {
 // Kill -9 the controller mid-run (real time): the bridge holds its last command for at most the
 // watchdog's periods, then the robot gets zero rate with its amplifiers off; the bridge says so.
 TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
-  // On a loaded 2-core machine a stall before the kill can stop the run first (the watchdog doing
-  // its job, but not the one under test): such an attempt is inconclusive and is run again.
-  constexpr int kAttempts = 3;
-  std::unique_ptr<HwGraph> graph;
-  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
-    graph = std::make_unique<HwGraph>(kDomainControllerKilled, "pivs_velocity", "realtime");
-    HwGraph& g = *graph;
-    ASSERT_TRUE(g.wait_for_bridge("bridge running")) << g.bridge_err();
-    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-    const bool stopped_before = g.bridge_err().find("bridge fault") != std::string::npos;
-    g.controller().send_signal(SIGKILL);
-    const auto status = g.bridge().wait_for(std::chrono::seconds(20));
-    ASSERT_TRUE(status) << "the bridge finishes the run on its own\n" << g.bridge_err();
-    EXPECT_EQ(*status, 3) << g.bridge_err();
-    if (!stopped_before) break;
-    std::cerr << "attempt " << attempt << " inconclusive: the run stopped before the kill\n" << g.bridge_err();
-    ASSERT_LT(attempt, kAttempts) << "every attempt stopped before the controller was killed";
-    graph.reset();
-  }
+  const std::unique_ptr<HwGraph> graph =
+      kill_mid_run(kDomainControllerKilled, std::chrono::milliseconds(1000), [](HwGraph& g) {
+        g.controller().send_signal(SIGKILL);
+        const auto status = g.bridge().wait_for(std::chrono::seconds(20));
+        ASSERT_TRUE(status) << "the bridge finishes the run on its own\n" << g.bridge_err();
+        EXPECT_EQ(*status, 3) << g.bridge_err();
+      });
+  ASSERT_TRUE(graph);
   HwGraph& g = *graph;
   EXPECT_NE(g.bridge_err().find("safe stop: the driver's watchdog"), std::string::npos) << g.bridge_err();
   g.emulator().stop();
@@ -196,24 +210,14 @@ TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
 
 // Kill -9 the bridge: the robot stops itself within its own watchdog.
 TEST(HwPath, BridgeKilledTheRobotStopsItself) {
-  // As for the controller's kill: an attempt a load stall stopped before the kill runs again.
-  constexpr int kAttempts = 3;
-  std::unique_ptr<HwGraph> graph;
-  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
-    graph = std::make_unique<HwGraph>(kDomainBridgeKilled, "pivs_velocity", "realtime");
-    HwGraph& g = *graph;
-    ASSERT_TRUE(g.wait_for_bridge("bridge running")) << g.bridge_err();
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));
-    const bool stopped_before = g.bridge_err().find("bridge fault") != std::string::npos;
-    g.bridge().send_signal(SIGKILL);
-    ASSERT_TRUE(g.bridge().wait_for(std::chrono::seconds(5)));
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    g.emulator().stop();
-    if (!stopped_before) break;
-    std::cerr << "attempt " << attempt << " inconclusive: the run stopped before the kill\n" << g.bridge_err();
-    ASSERT_LT(attempt, kAttempts) << "every attempt stopped before the bridge was killed";
-    graph.reset();
-  }
+  const std::unique_ptr<HwGraph> graph =
+      kill_mid_run(kDomainBridgeKilled, std::chrono::milliseconds(800), [](HwGraph& g) {
+        g.bridge().send_signal(SIGKILL);
+        ASSERT_TRUE(g.bridge().wait_for(std::chrono::seconds(5)));
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        g.emulator().stop();
+      });
+  ASSERT_TRUE(graph);
   HwGraph& g = *graph;
   const Log log = g.emulator_log();
   std::size_t last_command = 0;

@@ -158,8 +158,10 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s",
                                          state_writer.matched(), options.expect_state_readers, dds::kPlantStateTopic,
                                          command_reader.matched(), dds::kCommandTopic, options.start_timeout_s));
-  if (backend.activate() != Status::Ok) throw std::runtime_error("cannot activate the plant: " + backend.last_error());
+  // Deactivated on every way out from here, a failed activation included (a robot stopped
+  // mid-homing gets its stop, not its last homing rate).
   Activation activation(backend);
+  if (backend.activate() != Status::Ok) throw std::runtime_error("cannot activate the plant: " + backend.last_error());
   if (Shutdown::requested()) {
     spdlog::info("interrupted while activating the plant");
     return 0;

@@ -13,7 +13,7 @@ namespace trep::deploy {
 
 struct RunSpec {
   std::string law;
-  std::string clock;           // "" the config's; lockstep or realtime for this run
+  std::string clock;           // "" the config's; lockstep or realtime for this run (run_clock())
   std::string name;            // key in metrics.json and the log's file name (default: the law)
   std::string friction;        // pivs_sr's friction model: "" none (DLS fallback), "identified", or a YAML file
   double friction_scale = 1.0; // the model's coefficients scaled (robustness runs)
@@ -62,6 +62,11 @@ struct PlantProcess {
 // Throws std::invalid_argument naming the known keys.
 const PlantProcess& plant_process(const std::string& key);
 std::string plant_keys();  // "sim" etc., for messages
+
+// The clock `run` runs on: its own, else the config's.
+inline const std::string& run_clock(const LaunchConfig& config, const RunSpec& run) {
+  return run.clock.empty() ? config.clock : run.clock;
+}
 
 // Reads and validates a deploy YAML; relative paths resolve against `root`. Throws ConfigError.
 LaunchConfig load_launch_config(const std::string& path, const std::string& root);

@@ -87,6 +87,8 @@ class BridgeBackend : public plant::Backend {
 
   // The next valid sensor packet within `timeout` (invalid ones counted and dropped).
   Receive receive(std::chrono::nanoseconds timeout);
+  // Takes every sensor packet already queued, the newest becoming the current one; how many.
+  std::uint64_t drain();
   // The newest sensor packet already queued (stale ones are answered by nobody), or wait for one.
   Receive receive_newest(std::chrono::nanoseconds timeout);
   bool answer(const model::Vec3& dq_rad_s, std::uint8_t enable_bits);

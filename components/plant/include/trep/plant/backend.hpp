@@ -60,7 +60,8 @@ class Backend {
   virtual Status read(Sample& out) = 0;              // the sample at the current boundary
   virtual Status write(const Command& command) = 0;  // held over the coming period
   virtual Status advance() = 0;                      // to the next boundary (simulate it, or wait for the device)
-  // Leaves the plant stopped; called once after the loop, whatever happened in it.
+  // Leaves the plant stopped; called once after activate(), whether it succeeded or not, and
+  // whatever happened in the loop.
   virtual Status deactivate() = 0;
   virtual std::string last_error() const = 0;
 };
