@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "trep/components/app.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/paths.hpp"
 #include "trep/components/process.hpp"
@@ -184,7 +185,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(2, 98));
   app.add_option("--bin-dir", bin_dir, "build tree with the programs (default: the repo's build/)");
   app.add_option("--json", json_file, "also write the figures to this JSON file");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_bridge_bench")) return *code;
   if (!std::isfinite(duration_s)) {
     std::fprintf(stderr, "trep_bridge_bench: error: --duration: expected a finite number\n");
     return 2;

@@ -686,7 +686,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"pingpong", "plant", "law", "scenario"}))
       ->delimiter(',');
   app.add_flag("--echo", options.echo, "internal: run as the ping-pong echo peer")->group("");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_bench")) return *code;
   if (options.echo) return trep::run_main("trep_bench_echo", common, [&] { return run_echo(common.dds()); });
   return trep::run_main("trep_bench", common, [&] { return run_bench(options, common); });
 }

@@ -10,7 +10,7 @@ target_link_libraries(trep_mcap PUBLIC PkgConfig::TREP_ZSTD PkgConfig::TREP_LZ4 
 
 # trep_mcap_bench: writer throughput (MB/s of payload) for each chunk compression; not a test.
 add_executable(trep_mcap_bench bench/mcap_writer_bench.cpp)
-target_link_libraries(trep_mcap_bench PRIVATE trep_mcap CLI11::CLI11)
+target_link_libraries(trep_mcap_bench PRIVATE trep_mcap trep_config)
 
 # The recorder process (DDS -> MCAP) and trep-log (info, export, metrics, plot, recover).
 add_library(trep_log_lib STATIC src/decode.cpp src/log_tools.cpp)

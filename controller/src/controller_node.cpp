@@ -157,9 +157,19 @@ ControllerNode::~ControllerNode() = default;
 int ControllerNode::run() {
   Impl& impl = *impl_;
   const auto timeout = std::chrono::milliseconds(std::llround(impl.options.start_timeout_s * 1000));
-  if (!impl.command_writer.wait_for_readers(impl.options.command_readers, timeout) ||
-      !impl.diagnostics_writer.wait_for_readers(impl.options.diagnostics_readers, timeout) ||
-      !impl.estimate_writer.wait_for_readers(impl.options.estimate_readers, timeout))
+  // Bounded and Ctrl-C aware, as the plant's wait for the graph.
+  const WaitOutcome matched = wait_until(
+      [&] {
+        return impl.command_writer.matched() >= impl.options.command_readers &&
+               impl.diagnostics_writer.matched() >= impl.options.diagnostics_readers &&
+               impl.estimate_writer.matched() >= impl.options.estimate_readers;
+      },
+      timeout);
+  if (matched == WaitOutcome::Shutdown) {
+    spdlog::info("interrupted while waiting for the graph");
+    return 0;
+  }
+  if (matched == WaitOutcome::TimedOut)
     throw std::runtime_error(fmt::format("{} of {} command readers and {} of {} diagnostics readers matched within {} s",
                                          impl.command_writer.matched(), impl.options.command_readers,
                                          impl.diagnostics_writer.matched(), impl.options.diagnostics_readers,

@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 99));
   app.add_option("--start-timeout", start_timeout_s, "seconds to wait for those readers (default 30)")
       ->check(CLI::PositiveNumber);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_controller")) return *code;
   return trep::run_main("trep_controller", common, [&] {
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::controller::ControllerNodeOptions options;

@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error (passed on to every process)")
       ->check(CLI::IsMember(trep::kLogLevels));
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_launch")) return *code;
   trep::CommonOptions common;
   common.log_level = log_level;
   if (!log_level.empty()) setenv("TREP_LOG_LEVEL", log_level.c_str(), 1);  // the children inherit it

@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--settle", bridge.settle_s, "seconds held at rest after homing, before the run (default 0.5)")
       ->check(CLI::NonNegativeNumber);
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_hw_bridge")) return *code;
   return trep::run_main("trep_hw_bridge", common, [&] {
     trep::plant::require_finite("--connect-timeout", bridge.connect_timeout_s);
     trep::plant::require_finite("--paced-receive-timeout", bridge.paced_receive_timeout_s);
@@ -147,9 +147,11 @@ int main(int argc, char** argv) {
       status_writer.wait_for_acknowledgments(std::chrono::seconds(1));
       spdlog::info("{}", backend.summary());
     };
-    options.on_finished = finish;
+    options.on_finished = finish;  // after the run, before the DDS teardown
     try {
-      return trep::plant::run_plant_node(backend, model.params, options, participant);
+      const int code = trep::plant::run_plant_node(backend, model.params, options, participant);
+      finish();  // an interrupted start-up returns before the run: the status thread ends here then
+      return code;
     } catch (...) {
       finish();
       throw;

@@ -53,14 +53,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--loss", loss, "packet loss probability per direction, e.g. 0.01 (default: the config's)")
       ->check(CLI::Range(0.0, 1.0));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
-    return 2;
-  }
+  if (const auto code = trep::parse_command_line(app, argc, argv, name)) return *code;
   return trep::run_main(name, common, [&] {
     namespace hw = trep::hw_bridge;
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "trep/components/command_line.hpp"
 #include "trep/logger/mcap.hpp"
 
 namespace {
@@ -94,7 +95,7 @@ int main(int argc, char** argv) {
   app.add_option("--period-ns", period_ns, "log time step between messages");
   app.add_option("--chunk-size", chunk_size, "WriterOptions::chunk_size_bytes")->check(CLI::PositiveNumber);
   app.add_option("--zstd-level", zstd_level, "WriterOptions::zstd_level");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_mcap_bench")) return *code;
 
   fs::path dir;
   bool temporary = out_dir.empty();

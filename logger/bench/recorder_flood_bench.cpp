@@ -221,7 +221,7 @@ int main(int argc, char** argv) {
   app.add_flag("--best-effort", best_effort, "run the recorder with --best-effort (default: reliable, as in lockstep)");
   bool mix = false;
   app.add_flag("--mix", mix, "flood state, command and diagnostics in turn, the scenario's mix (default: the state only)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_logger_flood_bench")) return *code;
   return trep::run_main("trep_logger_flood_bench", common,
                         [&] { return run(multiple, duration_s, domain, compression, best_effort, mix, common); });
 }

@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   bool best_effort = false;
   app.add_flag("--best-effort", best_effort,
                "read the stream topics best-effort: a stalled logger does not hold the writers, but may miss samples (counted; overrides the config)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_logger")) return *code;
   return trep::run_main("trep_logger", common, [&] {
     trep::logger::RecorderOptions options;
     options.output_file = out;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
 #include "trep/logger/log_tools.hpp"
 
@@ -98,7 +99,7 @@ int main(int argc, char** argv) {
   recover_cmd->add_option("FILE", file, "truncated MCAP file")->required();
   recover_cmd->add_option("--out", out, "output (default: FILE without .active, or FILE.recovered.mcap)");
 
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep-log")) return *code;
   try {
     if (*info_cmd) return info(file);
     if (*export_cmd) {

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   app.add_option("--accuracy", sim.integrator_accuracy, "integrator accuracy (default 1e-8)")
       ->check(CLI::PositiveNumber);
   app.add_option("--base-x0", base_x0, "initial base deflection [m] (default: the model's)");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_plant_sim")) return *code;
   return trep::run_main("trep_plant_sim", common, [&] {
     trep::plant::require_finite("--accuracy", sim.integrator_accuracy);
     trep::plant::require_finite("--base-x0", base_x0);

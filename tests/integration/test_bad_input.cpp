@@ -1,7 +1,10 @@
 // Bad input never crashes or hangs: one line naming the key, and a non-zero exit.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <regex>
+#include <thread>
 
 #include "../support/programs.hpp"
 
@@ -105,4 +108,32 @@ TEST(BadInput, BadTrajectoryPlanAndDomain) {
                         "segments[0].line.to[1]: expected a finite number");
   expect_one_line_error(run_program({binary("trajectory/trep_trajectory")}, {{"TREP_DOMAIN", "abc"}}),
                         "TREP_DOMAIN: expected a domain id in 0..232, got 'abc'");
+}
+
+// Ctrl-C while a program waits for its peers ends it at once and cleanly (exit 0), with nothing
+// left behind; before, the controller waited out its 30 s start timeout.
+TEST(BadInput, CtrlCWhileWaitingForPeersEndsAtOnce) {
+  constexpr int kDomain = 91;
+  DomainShmGuard shm{kDomain};
+  const trep::ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(kDomain)}};
+  const std::vector<std::vector<std::string>> programs = {
+      {binary("controller/trep_controller")},
+      {binary("plant_sim/trep_plant_sim")},
+      {binary("plant_sim/trep_plant_sim"), "--clock", "realtime"},
+      {binary("trajectory/trep_trajectory")},
+      {binary("hw_bridge/trep_hw_bridge"), "--robot", "127.0.0.1:31964", "--bind", "127.0.0.1:31965"},
+  };
+  for (const auto& argv : programs) {
+    TempDir dir;
+    trep::ChildProcess p("program", argv, env, dir.file("out"), dir.file("err"));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ASSERT_TRUE(p.running()) << argv[0] << ": " << read_file(dir.file("err"));
+    const auto t0 = std::chrono::steady_clock::now();
+    p.send_signal(SIGINT);
+    const auto status = p.wait_for(std::chrono::seconds(5));
+    ASSERT_TRUE(status) << argv[0];
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(1000)) << argv[0];
+    EXPECT_EQ(*status, 0) << argv[0] << ": " << read_file(dir.file("err"));
+  }
+  EXPECT_TRUE(processes_on_domain(kDomain).empty());
 }

@@ -33,6 +33,7 @@ constexpr int kDomainEstop = 86;
 constexpr int kDomainJointLimit = 87;
 constexpr int kDomainTorqueRefused = 88;
 constexpr int kDomainHoming = 90;
+constexpr int kDomainCtrlC = 92;
 constexpr int kWatchdogPeriods = 10;  // the bridge's (driver's) and the emulated robot's
 
 std::string endpoint(int port) { return "127.0.0.1:" + std::to_string(port); }
@@ -408,6 +409,31 @@ TEST(HwPath, BridgeTaresAndHomesBeforeTheRun) {
   ASSERT_GT(run_start, 0u) << "the arm never reached q0 at rest";
   EXPECT_GT(max_rate, 0.1) << "it did move";
   EXPECT_LE(max_rate, 0.2 + 1e-9) << "no faster than homing.max_rate_rad_s";
+}
+
+// Ctrl-C while the bridge waits for the graph, with the robot found: a clean exit at once, and the
+// robot left stopped (before, a status thread left running aborted the bridge).
+TEST(HwPath, CtrlCWhileTheBridgeWaitsForTheGraph) {
+  DomainShmGuard shm{kDomainCtrlC};
+  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(kDomainCtrlC)}};
+  const int rp = robot_port(kDomainCtrlC);
+  TempDir dir;
+  ChildProcess emulator("emulator", {binary("hw_bridge/trep_robot_emulator"), "--bridge", endpoint(rp + 1), "--port",
+                                     std::to_string(rp)}, env, dir.file("emulator.out"), dir.file("emulator.err"));
+  ChildProcess bridge("bridge", {binary("hw_bridge/trep_hw_bridge"), "--domain", std::to_string(kDomainCtrlC), "--robot",
+                                 endpoint(rp), "--bind", endpoint(rp + 1)},
+                      env, dir.file("bridge.out"), dir.file("bridge.err"));
+  for (int i = 0; i < 400 && read_file(dir.file("bridge.err")).find("waiting for 1 state reader") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  const auto t0 = std::chrono::steady_clock::now();
+  bridge.send_signal(SIGINT);
+  const auto status = bridge.wait_for(std::chrono::seconds(5));
+  ASSERT_TRUE(status);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(1000));
+  EXPECT_EQ(*status, 0) << read_file(dir.file("bridge.err"));
+  EXPECT_NE(read_file(dir.file("bridge.err")).find("interrupted while waiting for the graph"), std::string::npos)
+      << read_file(dir.file("bridge.err"));
+  emulator.stop();
 }
 
 TEST(HwPath, BridgeBadInputIsOneLineAndExit2) {

@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--start-from-model", options.start_from_model,
                "anchor the plan at the model's initial tip instead of the first plant state");
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = trep::parse_command_line(app, argc, argv, "trep_trajectory")) return *code;
   return trep::run_main("trep_trajectory", common, [&] {
     return trep::trajectory::run_trajectory_node(trep::model::load_model(common.model_path()), options, common.dds());
   });

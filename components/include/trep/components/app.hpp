@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "trep/components/command_line.hpp"
 #include "trep/components/dds.hpp"
 
 namespace trep {
