@@ -16,6 +16,7 @@ dds::DdsOptions CommonOptions::dds() const {
   dds::DdsOptions o;
   o.domain_id = domain_id >= 0 ? domain_id : dds::domain_from_env(0);
   o.qos_file = qos_file.empty() ? dds::default_qos_file() : qos_file;
+  o.graph = graph.empty() ? dds::graph_from_env() : graph;
   return o;
 }
 
@@ -26,6 +27,10 @@ std::string CommonOptions::model_path() const {
 void add_common_options(CLI::App& app, CommonOptions& options) {
   app.add_option("--domain", options.domain_id, "DDS domain id (default: $TREP_DOMAIN or 0)")
       ->check(CLI::Range(0, 232));
+  app.add_option("--graph", options.graph,
+                 "graph id: this process talks only to the graph's other processes (DDS partition trep.<graph>; "
+                 "default: $TREP_GRAPH or 'default')")
+      ->check([](const std::string& graph) { return dds::graph_id_problem(graph); });
   app.add_option("--qos", options.qos_file, "Fast DDS QoS XML profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")
       ->check(CLI::ExistingFile);
   app.add_option("--model", options.model_file, "TREP-R model YAML (default: model/trep_r.yaml)");

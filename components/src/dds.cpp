@@ -1,6 +1,7 @@
 #include "trep/components/dds.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -8,6 +9,8 @@
 #include <fmt/format.h>
 #include <trepTypeObject.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <set>
 #include <stdexcept>
@@ -30,6 +33,27 @@ int domain_from_env(int fallback) {
     throw std::runtime_error(fmt::format("TREP_DOMAIN: expected a domain id in 0..232, got '{}'", text));
   return static_cast<int>(value);
 }
+
+std::string graph_from_env() {
+  const char* text = std::getenv("TREP_GRAPH");
+  if (text == nullptr || *text == '\0') return DdsOptions::kDefaultGraph;
+  validate_graph_id(text, "TREP_GRAPH");
+  return text;
+}
+
+std::string graph_id_problem(const std::string& graph) {
+  const bool ok = !graph.empty() && graph.size() <= 64 && std::all_of(graph.begin(), graph.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
+  });
+  return ok ? "" : fmt::format("expected a graph id of 1 to 64 letters, digits, '_', '.' or '-', got '{}'", graph);
+}
+
+void validate_graph_id(const std::string& graph, const std::string& what) {
+  if (const std::string problem = graph_id_problem(graph); !problem.empty())
+    throw std::invalid_argument(what + ": " + problem);
+}
+
+std::string graph_partition(const std::string& graph) { return "trep." + graph; }
 
 std::string default_qos_file() {
   const char* text = std::getenv("TREP_QOS_FILE");
@@ -69,18 +93,54 @@ void load_profiles(const std::string& qos_file) {
 
 }  // namespace
 
-Participant::Participant(const std::string& name, const DdsOptions& options) {
+// Names of the discovered participants, by GUID prefix.
+class Participant::Discovery : public fdds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto& prefix = info.info.m_guid.guidPrefix;
+    if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+      names_[prefix] = info.info.m_participantName.to_string();
+    } else {
+      names_.erase(prefix);
+    }
+  }
+  std::string name_of(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = names_.find(prefix);
+    return it == names_.end() ? std::string() : it->second;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
+};
+
+std::string Participant::participant_name_of(const fdds::InstanceHandle_t& writer) const {
+  return discovery_->name_of(eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix);
+}
+
+Participant::Participant(const std::string& name, const DdsOptions& options)
+    : discovery_(std::make_unique<Discovery>()) {
   load_profiles(options.qos_file);
   auto* factory = DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile("trep_participant", qos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(fmt::format("{}: no participant profile 'trep_participant'", options.qos_file));
+  validate_graph_id(options.graph, "graph");
   qos.name(name);
-  participant_ = factory->create_participant(options.domain_id, qos);
+  qos.properties().properties().emplace_back(kGraphProperty, options.graph, true);
+  // No status but discovery goes to the listener: data callbacks stay with the readers.
+  participant_ = factory->create_participant(options.domain_id, qos, discovery_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr)
     throw std::runtime_error(fmt::format("cannot create DDS participant '{}' on domain {}", name, options.domain_id));
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::PublisherQos publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  publisher_qos.partition().push_back(graph_partition(options.graph).c_str());
+  fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  subscriber_qos.partition().push_back(graph_partition(options.graph).c_str());
+  publisher_ = participant_->create_publisher(publisher_qos);
+  subscriber_ = participant_->create_subscriber(subscriber_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr)
     throw std::runtime_error(fmt::format("cannot create publisher/subscriber for '{}'", name));
 }

@@ -1,23 +1,133 @@
 #include "trep/components/shm_files.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 
 namespace trep {
+namespace {
+
+const std::filesystem::path kShmDir = "/dev/shm";
+
+int port_of(const std::string& name, const std::string& prefix) {
+  if (name.rfind(prefix, 0) != 0) return -1;
+  char* end = nullptr;
+  const long port = std::strtol(name.c_str() + prefix.size(), &end, 10);
+  return end == name.c_str() + prefix.size() ? -1 : static_cast<int>(port);
+}
+
+bool in_domain(int port, int domain) {
+  const int first_port = 7400 + 250 * domain;
+  return port >= first_port && port < first_port + 250;
+}
+
+// True if nobody holds the lock file: its owner is gone. A missing lock file counts as free.
+bool lock_is_free(const std::filesystem::path& lock_file) {
+  const int fd = open(lock_file.c_str(), O_RDONLY);
+  if (fd < 0) return true;
+  const bool free = flock(fd, LOCK_EX | LOCK_NB) == 0;
+  if (free) flock(fd, LOCK_UN);
+  close(fd);
+  return free;
+}
+
+std::size_t remove_files(const std::vector<std::filesystem::path>& files) {
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (const auto& f : files) removed += std::filesystem::remove(f, ec) ? 1 : 0;
+  return removed;
+}
+
+}  // namespace
 
 std::vector<std::string> shm_port_files(int domain) {
-  const int first_port = 7400 + 250 * domain;
   std::vector<std::string> found;
   std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm", ec)) {
+  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
     const std::string name = entry.path().filename().string();
-    for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"}) {
-      if (name.rfind(prefix, 0) != 0) continue;
-      const int port = std::atoi(name.c_str() + prefix.size());
-      if (port >= first_port && port < first_port + 250) found.push_back(entry.path().string());
-    }
+    for (const std::string prefix : {"fastrtps_port", "sem.fastrtps_port"})
+      if (const int port = port_of(name, prefix); port >= 0 && in_domain(port, domain))
+        found.push_back(entry.path().string());
   }
   return found;
+}
+
+std::set<std::string> shm_segments_of(const std::set<pid_t>& pids) {
+  // /proc/locks: "1: FLOCK  ADVISORY  WRITE 1234 00:1a:5678 0 EOF" (waiters carry "->": skipped).
+  std::map<ino_t, pid_t> holder_of_inode;
+  std::ifstream locks("/proc/locks");
+  for (std::string line; std::getline(locks, line);) {
+    std::istringstream fields(line);
+    std::string id, kind, mode, access, device;
+    pid_t pid = 0;
+    if (!(fields >> id >> kind >> mode >> access >> pid >> device) || kind != "FLOCK") continue;
+    if (pids.count(pid) == 0) continue;
+    const auto colon = device.rfind(':');
+    if (colon != std::string::npos) holder_of_inode[std::strtoull(device.c_str() + colon + 1, nullptr, 10)] = pid;
+  }
+  std::set<std::string> segments;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("fastrtps_", 0) != 0 || name.rfind("fastrtps_port", 0) == 0) continue;
+    if (name.size() < 3 || name.compare(name.size() - 3, 3, "_el") != 0) continue;
+    struct stat st {};
+    if (stat(entry.path().c_str(), &st) == 0 && holder_of_inode.count(st.st_ino))
+      segments.insert(name.substr(0, name.size() - 3));
+  }
+  return segments;
+}
+
+std::size_t remove_dead_segments(const std::set<std::string>& segments) {
+  std::vector<std::filesystem::path> dead;
+  for (const std::string& segment : segments) {
+    const std::filesystem::path lock = kShmDir / (segment + "_el");
+    if (!lock_is_free(lock)) continue;
+    dead.push_back(kShmDir / segment);
+    dead.push_back(lock);
+  }
+  return remove_files(dead);
+}
+
+std::size_t remove_dead_ports(int domain) {
+  std::vector<std::filesystem::path> dead;
+  std::error_code ec;
+  // A live participant of the domain may still have a dead port mapped, and would go on writing to
+  // the unlinked file once a new listener re-creates the port: ports are removed only when no
+  // listener of the domain is alive.
+  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const int port = port_of(name, "fastrtps_port");
+    if (port >= 0 && in_domain(port, domain) && name == "fastrtps_port" + std::to_string(port) &&
+        !lock_is_free(kShmDir / (name + "_el")))
+      return 0;
+  }
+  const auto now = std::filesystem::file_time_type::clock::now();
+  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const int port = port_of(name, "fastrtps_port");
+    if (port < 0 || !in_domain(port, domain) || name != "fastrtps_port" + std::to_string(port)) continue;
+    // A port being created exists a moment before its lock is taken: a recent one is left alone.
+    // Its semaphore, made with it and not written to after, dates it (the port itself is written).
+    const std::filesystem::path semaphore = kShmDir / ("sem." + name + "_mutex");
+    const auto created = std::filesystem::exists(semaphore, ec) ? std::filesystem::last_write_time(semaphore, ec)
+                                                                 : std::filesystem::last_write_time(entry.path(), ec);
+    if (ec || now - created < std::chrono::seconds(1)) continue;
+    const std::filesystem::path lock = kShmDir / (name + "_el");
+    if (!lock_is_free(lock)) continue;
+    dead.push_back(entry.path());
+    dead.push_back(lock);
+    dead.push_back(semaphore);
+  }
+  return remove_files(dead);
 }
 
 }  // namespace trep

@@ -23,7 +23,7 @@ struct ControllerNode::Impl {
       : params(p),
         options(o),
         base_estimator(o.base_estimator),
-        participant("trep_controller", d),
+        participant(dds::kControllerParticipant, d),
         command_writer(participant, dds::kCommandTopic, dds::kStreamWriterProfile),
         diagnostics_writer(participant, dds::kDiagnosticsTopic, dds::kStreamWriterProfile),
         estimate_writer(participant, dds::kBaseEstimateTopic, dds::kStreamWriterProfile),
@@ -183,9 +183,9 @@ int ControllerNode::run() {
                impl.options.params.friction.valid ? " (with the identified friction model)" : "");
   Shutdown::wait();
   // Every reliable reader (plant, logger) gets what was written before this process goes away.
-  impl.command_writer.wait_for_acknowledgments(std::chrono::seconds(3));
-  impl.diagnostics_writer.wait_for_acknowledgments(std::chrono::seconds(3));
-  impl.estimate_writer.wait_for_acknowledgments(std::chrono::seconds(3));
+  if (!dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, impl.command_writer, impl.diagnostics_writer,
+                                     impl.estimate_writer))
+    spdlog::warn("some readers did not acknowledge the last samples within {} ms", dds::kAcknowledgmentBudget.count());
   const BaseEstimate e = impl.base_estimator.estimate(impl.params);
   spdlog::info("base estimate: K_b {:.1f} N/m, D_b {:.3f} N s/m: {:.4f} Hz, damping ratio {:.4f} ({} samples{})",
                e.stiffness_n_m, e.damping_n_s_m, e.natural_frequency_hz, e.damping_ratio, e.samples,

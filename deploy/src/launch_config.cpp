@@ -6,6 +6,8 @@
 #include "trep/controller/pivs.hpp"
 #include "trep/deploy/launcher.hpp"
 
+#include "trep/components/dds.hpp"
+
 namespace trep::deploy {
 
 namespace {
@@ -34,13 +36,17 @@ std::string plant_keys() {
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"model", "qos", "domain_id", "clock", "rt_priority", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
   c.domain_id = static_cast<int>(doc.get_int("domain_id", 0));
   if (c.domain_id < 0 || c.domain_id > 232) doc["domain_id"].fail("expected a domain id in 0..232");
+  if (doc.has("graph")) {
+    c.graph = doc["graph"].as_string();
+    if (const std::string problem = dds::graph_id_problem(c.graph); !problem.empty()) doc["graph"].fail(problem);
+  }
   c.clock = doc.has("clock") ? doc["clock"].as_choice({"lockstep", "realtime"}) : "lockstep";
   c.rt_priority = static_cast<int>(doc.get_int("rt_priority", 80));
   if (c.rt_priority != 0 && (c.rt_priority < 2 || c.rt_priority > 98)) doc["rt_priority"].fail("expected 0 (off) or 2..98");

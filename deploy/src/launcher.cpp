@@ -13,12 +13,14 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
 #include "trep/components/convert.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
+#include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/friction_model.hpp"
 #include "trep/logger/log_tools.hpp"
@@ -130,13 +132,18 @@ class Monitor {
 
 class Graph {
  public:
-  void start(const std::string& name, const std::vector<std::string>& argv, const ChildProcess::Env& env) {
+
+  // `stop_last`: stopped after all the others (the logger, so that it records the whole run).
+  void start(const std::string& name, const std::vector<std::string>& argv, const ChildProcess::Env& env,
+             bool stop_last = false) {
     spdlog::debug("starting {}: {}", name, fmt::join(argv, " "));
     children_.push_back(std::make_unique<ChildProcess>(name, argv, env));
+    stop_last_.push_back(stop_last);
   }
   // Throws naming the first process that ended, unless it is `allowed_to_finish` with exit 0 (or
   // with exit 3, its safe stop, when `safe_stop_ok`).
   bool check(const std::string& allowed_to_finish = "", bool safe_stop_ok = false) {
+    if (Clock::now() - segments_noted_ > 500ms) note_segments();
     for (auto& child : children_) {
       if (const auto status = child->poll()) {
         if (child->name() == allowed_to_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
@@ -146,23 +153,63 @@ class Graph {
     }
     return false;
   }
-  // Stops the rest in reverse start order; returns the names of those that did not exit cleanly
-  // (`safe_stopped` may have ended in its safe stop).
-  std::vector<std::string> stop_all(const std::string& safe_stopped = "") {
+  // Stops every process: all at once, then those started `stop_last`, each wave within one grace
+  // period; returns the names of those that did not exit cleanly (`safe_stopped` may have ended in
+  // its safe stop; a SIGKILL after the grace is unclean).
+  std::vector<std::string> stop_all(const std::string& safe_stopped = "", std::vector<std::string>* killed_names = nullptr) {
     std::vector<std::string> unclean;
-    for (auto it = children_.rbegin(); it != children_.rend(); ++it) {
-      const int status = (*it)->stop(3000ms);
-      const bool safe_stop = (*it)->name() == safe_stopped && status == plant::kExitSafeStop;
-      if (status != 0 && status != 128 + SIGTERM && !safe_stop)
-        unclean.push_back((*it)->name() + " (" + ChildProcess::describe(status) + ")");
+    for (const bool last : {false, true}) {
+      std::vector<std::size_t> wave;
+      for (std::size_t i = 0; i < children_.size(); ++i)
+        if (stop_last_[i] == last) wave.push_back(i);
+      for (std::size_t i : wave) children_[i]->send_signal(SIGTERM);
+      const auto deadline = Clock::now() + kStopGrace;
+      for (std::size_t i : wave) {
+        ChildProcess& child = *children_[i];
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+        std::optional<int> status = child.wait_for(std::max(left, std::chrono::milliseconds(0)));
+        const bool killed = !status;
+        if (killed) {
+          status = child.stop(0ms);
+          if (killed_names != nullptr) killed_names->push_back(child.name());
+        }
+        const bool safe_stop = child.name() == safe_stopped && *status == plant::kExitSafeStop;
+        if (killed || (*status != 0 && *status != 128 + SIGTERM && !safe_stop))
+          unclean.push_back(child.name() + " (" + (killed ? "SIGKILL after " + std::to_string(kStopGrace.count()) + " ms"
+                                                          : ChildProcess::describe(*status)) + ")");
+      }
     }
     children_.clear();
+    stop_last_.clear();
+    // What a killed process could not release: its segments (its ports: PortSweep).
+    if (const std::size_t removed = remove_dead_segments(segments_))
+      spdlog::info("removed {} shared-memory files left by processes that were killed", removed);
+    segments_.clear();
     return unclean;
   }
-  ~Graph() { stop_all(); }
+  // Records which shared-memory segments the graph's processes own (Fast DDS names them by no pid).
+  void note_segments() {
+    std::set<pid_t> pids;
+    for (auto& child : children_)
+      if (child->running()) pids.insert(child->pid());
+    const std::set<std::string> now = shm_segments_of(pids);
+    segments_.insert(now.begin(), now.end());
+    segments_noted_ = Clock::now();
+  }
+  // On a failed run: the processes still running are stopped, and those that needed a SIGKILL named.
+  ~Graph() {
+    std::vector<std::string> killed;
+    stop_all("", &killed);
+    if (!killed.empty())
+      spdlog::warn("{} did not stop within {} ms of SIGTERM: killed", fmt::join(killed, ", "), kStopGrace.count());
+  }
 
  private:
+  static constexpr std::chrono::milliseconds kStopGrace{3000};
+  std::set<std::string> segments_;
+  Clock::time_point segments_noted_{};
   std::vector<std::unique_ptr<ChildProcess>> children_;
+  std::vector<bool> stop_last_;
 };
 
 // Waits for `done` (which supervises the graph); throws on timeout or Ctrl-C.
@@ -182,11 +229,19 @@ struct RunResult {
 
 RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
                    const std::string& friction_file) {
-  dds::DdsOptions dds_options{config.domain_id, config.qos_file};
+  // Last out: the ports a killed process of the graph held open, once the launcher's own are closed.
+  struct PortSweep {
+    int domain_id;
+    ~PortSweep() {
+      if (const std::size_t removed = remove_dead_ports(domain_id))
+        spdlog::info("removed {} shared-memory port files that no live process holds", removed);
+    }
+  } port_sweep{config.domain_id};
+  dds::DdsOptions dds_options{config.domain_id, config.qos_file, config.graph};
   Monitor monitor(dds_options, model.control_period_s);
-  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}};
+  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}, {"TREP_GRAPH", config.graph}};
   const std::vector<std::string> common = {"--model", config.model_file, "--qos", config.qos_file,
-                                           "--domain", std::to_string(config.domain_id)};
+                                           "--domain", std::to_string(config.domain_id), "--graph", config.graph};
   auto command = [&](const std::string& exe, std::vector<std::string> extra) {
     std::vector<std::string> argv = {config.bin_dir + "/" + exe};
     argv.insert(argv.end(), common.begin(), common.end());
@@ -202,7 +257,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
     std::vector<std::string> args = {"--out", result.log_file};
     if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
     // Started first and stopped last, so it records the whole run.
-    graph.start("logger", command("logger/trep_logger", args), env);
+    graph.start("logger", command("logger/trep_logger", args), env, /*stop_last=*/true);
   }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
@@ -301,12 +356,14 @@ void print_summary(const std::string& law, const RunMetrics& m) {
 int launch(const LaunchConfig& config) {
   const model::TrepModel model = model::load_model(config.model_file);
   std::filesystem::create_directories(config.output_dir);
+  if (const std::size_t removed = remove_dead_ports(config.domain_id))
+    spdlog::info("removed {} shared-memory port files of domain {} that no live process holds", removed, config.domain_id);
   std::vector<std::pair<std::string, RunMetrics>> results;
   std::vector<logger::RunLog> logs;
   const std::string identified_file = (std::filesystem::path(config.output_dir) / "friction.yaml").string();
   for (const RunSpec& run : config.runs) {
-    spdlog::info("run '{}' ({}): domain {}, clock {}, plant {}", run.name, run.law, config.domain_id,
-                 run_clock(config, run), config.plant);
+    spdlog::info("run '{}' ({}): domain {}, graph {}, clock {}, plant {}", run.name, run.law, config.domain_id,
+                 config.graph, run_clock(config, run), config.plant);
     try {
       const std::string friction = friction_file_for(run, identified_file, config.output_dir);
       const RunResult r = run_once(config, model, run, friction);

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   trep::Shutdown::install();
   CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
-  std::string bin_dir, output_dir, law, clock, plant, device, log_level;
+  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph;
   int domain = -1, rt_priority = -1;
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
                  "(overrides rt_priority, default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
+  app.add_option("--graph", graph,
+                 "graph id: the DDS partition trep.<graph> of every process, so launches sharing a domain never see "
+                 "each other (overrides graph and $TREP_GRAPH; default: launch-<pid>)")
+      ->check([](const std::string& g) { return trep::dds::graph_id_problem(g); });
   bool no_logger = false, no_plots = false;
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
@@ -90,6 +94,12 @@ int main(int argc, char** argv) {
     } else if (std::getenv("TREP_DOMAIN") != nullptr) {
       config.domain_id = trep::dds::domain_from_env(config.domain_id);
     }
+    if (!graph.empty()) {
+      config.graph = graph;
+    } else if (std::getenv("TREP_GRAPH") != nullptr && *std::getenv("TREP_GRAPH") != '\0') {
+      config.graph = trep::dds::graph_from_env();
+    }
+    if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
     return trep::deploy::launch(config);
   });
 }

@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
       if (!publishing.exchange(false)) return;
       status_thread.join();
       publish_status(backend.status());
-      status_writer.wait_for_acknowledgments(std::chrono::seconds(1));
+      trep::dds::wait_for_acknowledgments(trep::dds::kAcknowledgmentBudget, status_writer);
       spdlog::info("{}", backend.summary());
     };
     options.on_finished = finish;  // after the run, before the DDS teardown

@@ -1,4 +1,5 @@
 #include "trep/logger/log_tools.hpp"
+#include "trep/logger/recorder.hpp"
 
 #include <fmt/format.h>
 #include <trepPubSubTypes.h>
@@ -40,6 +41,15 @@ void sort_by_seq(std::vector<Msg>& v) {
   std::stable_sort(v.begin(), v.end(), [](const Msg& a, const Msg& b) { return a.seq() < b.seq(); });
 }
 
+template <class Msg>
+void require_unique_seqs(const std::vector<Msg>& sorted, const std::string& path, const char* topic) {
+  std::size_t repeated = 0;
+  for (std::size_t k = 1; k < sorted.size(); ++k) repeated += sorted[k].seq() == sorted[k - 1].seq();
+  if (repeated > 0)
+    throw std::runtime_error(
+        fmt::format("{}: {} samples of {} repeat a seq: the log mixes several graphs", path, repeated, topic));
+}
+
 }  // namespace
 
 deploy::RunSample run_sample(const ControllerDiagnostics& d) {
@@ -57,7 +67,7 @@ deploy::RunSample run_sample(const ControllerDiagnostics& d) {
 RunLog load_run(const std::string& path) {
   RunLog run;
   run.path = path;
-  std::size_t undecodable = 0;
+  std::size_t undecodable = 0, plans = 0;
   run.info = mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
     bool ok = true;
     if (c.topic == "trep/plant/state") {
@@ -73,14 +83,31 @@ RunLog load_run(const std::string& path) {
     } else if (c.topic == "trep/trajectory") {
       TrajectoryPlan msg;
       ok = decode_typed<TrajectoryPlanPubSubType>(m, msg);
-      if (ok) run.plan = trajectory::from_message(msg);
+      if (ok) {
+        run.plan = trajectory::from_message(msg);
+        ++plans;
+      }
     }
     if (!ok) ++undecodable;
   });
   if (undecodable > 0) throw std::runtime_error(fmt::format("{}: {} messages do not decode", path, undecodable));
+  // A log of one graph: one writer of each topic the metrics read, and each seq once (a mixed log
+  // has neither). Commands are not read: a stray command writer is the plant's to ignore.
+  for (const auto& [name, sources] : run.info.metadata) {
+    if (name != kSourcesMetadata) continue;
+    for (const char* topic : {"trep/plant/state", "trep/controller/diagnostics", "trep/trajectory",
+                              "trep/controller/base_estimate"}) {
+      const auto it = sources.find(topic);
+      if (it != sources.end() && it->second != "0" && it->second != "1")
+        throw std::runtime_error(fmt::format("{}: {} had {} writers: the log mixes several graphs", path, topic, it->second));
+    }
+  }
+  if (plans > 1) throw std::runtime_error(fmt::format("{}: {} trajectory plans recorded: the log mixes several graphs", path, plans));
   if (run.diagnostics.empty()) throw std::runtime_error(fmt::format("{}: no controller diagnostics recorded", path));
   sort_by_seq(run.states);
   sort_by_seq(run.diagnostics);
+  require_unique_seqs(run.states, path, "trep/plant/state");
+  require_unique_seqs(run.diagnostics, path, "trep/controller/diagnostics");
   run.law = run.diagnostics.front().law();
   if (run.plan && !run.plan->segments.empty()) {
     run.motion_end_s = run.plan->motion_end_s();

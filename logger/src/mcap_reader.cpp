@@ -141,6 +141,7 @@ struct ScanHooks {
   std::function<void(const Schema&)> on_schema;    // once per schema id, in file order
   std::function<void(const Channel&)> on_channel;  // once per channel id, in file order
   std::function<void(const Channel&, const Message&)> on_message;
+  std::function<void(const std::string& name, const std::map<std::string, std::string>&)> on_metadata;
 };
 
 struct ScanResult {
@@ -320,9 +321,20 @@ class Scanner {
           handle_inner(opcode, c, start, false);
           break;
         }
+        case op::Metadata: {
+          Cursor c(record_.data(), record_.size());
+          std::string name = c.str();
+          std::map<std::string, std::string> metadata = c.str_map();
+          if (!c.ok) {
+            note("malformed Metadata record" + at(start));
+            break;
+          }
+          if (hooks_.on_metadata) hooks_.on_metadata(name, metadata);
+          info.metadata.emplace_back(std::move(name), std::move(metadata));
+          break;
+        }
         case op::Attachment:
-        case op::Metadata:
-          break;  // not used here; their CRCs are not checked
+          break;  // not used here; its CRC is not checked
         case op::Header:
         case op::Footer:
         case 0x00:
@@ -788,6 +800,10 @@ RecoverReport recover(const std::string& in, const std::string& out, const Write
     if (c.schema_id != 0 && schemas.count(c.schema_id) == 0) return;  // unusable: its schema is unknown
     writer->add_channel(c);
     channels.insert(c.id);
+  };
+  hooks.on_metadata = [&](const std::string& name, const std::map<std::string, std::string>& metadata) {
+    ensure_writer();
+    writer->add_metadata(name, metadata);
   };
   hooks.on_message = [&](const Channel& c, const Message& m) {
     if (channels.count(c.id) == 0) return;

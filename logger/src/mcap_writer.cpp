@@ -152,6 +152,19 @@ class WriterImpl {
     insert_channel(c);
   }
 
+  // Metadata records live in the data section between chunks, indexed in the summary.
+  void add_metadata(const std::string& name, const std::map<std::string, std::string>& metadata) {
+    check_usable();
+    close_chunk();
+    scratch_.clear();
+    std::size_t at = scratch_.begin_record(op::Metadata);
+    scratch_.put_string(name);
+    put_string_map(scratch_, metadata);
+    scratch_.end_record(at);
+    metadata_index_.push_back({pos_, scratch_.size(), name});
+    emit(scratch_.data(), scratch_.size(), true);
+  }
+
   void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time, std::uint64_t publish_time,
              const std::uint8_t* data, std::size_t size) {
     check_usable();
@@ -270,6 +283,11 @@ class WriterImpl {
     std::vector<std::pair<std::uint16_t, std::uint64_t>> message_index_offsets;
     std::uint64_t message_index_length, compressed_size, uncompressed_size;
     const char* compression;
+  };
+
+  struct MetadataIndexEntry {
+    std::uint64_t offset, length;
+    std::string name;
   };
 
   void release() {
@@ -468,7 +486,7 @@ class WriterImpl {
       b.put_u16(static_cast<std::uint16_t>(schemas_.size()));
       b.put_u32(channel_count);
       b.put_u32(0);  // attachment_count
-      b.put_u32(0);  // metadata_count
+      b.put_u32(static_cast<std::uint32_t>(metadata_index_.size()));
       b.put_u32(static_cast<std::uint32_t>(chunk_index_.size()));
       b.put_u64(stats_.messages != 0 ? start_time_ : 0);
       b.put_u64(stats_.messages != 0 ? end_time_ : 0);
@@ -497,6 +515,15 @@ class WriterImpl {
         b.put_bytes(e.compression, std::strlen(e.compression));
         b.put_u64(e.compressed_size);
         b.put_u64(e.uncompressed_size);
+        b.end_record(at);
+      }
+    });
+    group(op::MetadataIndex, [&] {
+      for (const MetadataIndexEntry& e : metadata_index_) {
+        std::size_t at = b.begin_record(op::MetadataIndex);
+        b.put_u64(e.offset);
+        b.put_u64(e.length);
+        b.put_string(e.name);
         b.end_record(at);
       }
     });
@@ -538,6 +565,7 @@ class WriterImpl {
   std::uint64_t chunk_seen_at_ = 0;
   std::uint64_t start_time_ = 0, end_time_ = 0;
   std::vector<ChunkIndexEntry> chunk_index_;
+  std::vector<MetadataIndexEntry> metadata_index_;
   mutable Writer::Stats stats_;
 };
 
@@ -565,6 +593,10 @@ std::uint16_t Writer::add_channel(std::uint16_t schema_id, const std::string& to
 }
 void Writer::add_schema(const Schema& schema) { impl_->add_schema(schema); }
 void Writer::add_channel(const Channel& channel) { impl_->add_channel(channel); }
+
+void Writer::add_metadata(const std::string& name, const std::map<std::string, std::string>& metadata) {
+  impl_->add_metadata(name, metadata);
+}
 void Writer::write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time_ns,
                    std::uint64_t publish_time_ns, const std::uint8_t* data, std::size_t size) {
   impl_->write(channel_id, sequence, log_time_ns, publish_time_ns, data, size);

@@ -78,6 +78,8 @@ class TopicRecorder : public fdds::DataReaderListener {
   std::uint64_t missed() const { return missed_; }
   // Samples a writer had published before the first one recorded (it started before the match).
   std::uint64_t before_first() const { return before_first_; }
+  // Writers whose samples were recorded (call under the writer mutex).
+  std::size_t writers() const { return last_sequence_.size(); }
 
  private:
   void count_sequence(const eprosima::fastrtps::rtps::SampleIdentity& id) {
@@ -164,6 +166,10 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
   mcap::Writer writer(options.output_file, options.writer);
   std::mutex writer_mutex;
+  // Which graph the log is of: a log holds one graph's samples (the partition sees to it).
+  writer.add_metadata(kRecordingMetadata, {{"graph", dds_options.graph},
+                                           {"dds_partition", dds::graph_partition(dds_options.graph)},
+                                           {"domain_id", std::to_string(dds_options.domain_id)}});
 
   dds::Participant participant("trep_logger", dds_options);
   std::map<std::string, std::uint16_t> schema_of_type;
@@ -204,6 +210,10 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   for (fdds::DataReader* r : readers) participant.delete_reader(r);
   {
     std::lock_guard<std::mutex> lock(writer_mutex);
+    // How many writers each topic had: more than one on a per-period topic means a mixed log.
+    std::map<std::string, std::string> sources;
+    for (const auto& r : recorders) sources[r->topic()] = std::to_string(r->writers());
+    writer.add_metadata(kSourcesMetadata, sources);
     writer.close();
   }
   std::uint64_t total = 0, missed = 0;

@@ -36,6 +36,11 @@ int info(const std::string& path) {
   if (fi.messages > 0)
     std::printf("time span:   %s (log time %s .. %s)\n", format_time(fi.end_time_ns - fi.start_time_ns).c_str(),
                 format_time(fi.start_time_ns).c_str(), format_time(fi.end_time_ns).c_str());
+  for (const auto& [name, entries] : fi.metadata) {
+    std::vector<std::string> pairs;
+    for (const auto& [key, value] : entries) pairs.push_back(key + "=" + value);
+    std::printf("metadata:    %s: %s\n", name.c_str(), fmt::format("{}", fmt::join(pairs, ", ")).c_str());
+  }
   std::printf("%-32s %-30s %10s\n", "topic", "type", "messages");
   for (const mcap::Channel& c : fi.channels) {
     std::string type;

@@ -28,3 +28,9 @@ target_link_libraries(test_hw_path PRIVATE trep_test_support trep_hw_protocol tr
 target_compile_definitions(test_hw_path PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}" TREP_MODEL_FILE="${TREP_MODEL_FILE}")
 add_dependencies(test_hw_path ${graph_programs} trep_hw_bridge trep_robot_emulator)
 gtest_discover_tests(test_hw_path PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# Runs alone: it compares /dev/shm before and after, and segments carry no domain.
+add_executable(test_supervision test_supervision.cpp)
+target_link_libraries(test_supervision PRIVATE trep_test_support trep_dds GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_supervision PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_supervision ${graph_programs})
+gtest_discover_tests(test_supervision PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

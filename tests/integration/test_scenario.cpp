@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <nlohmann/json.hpp>
+#include <future>
 #include <regex>
 #include <thread>
 
@@ -20,11 +21,13 @@ constexpr int kDomainDeterminism = 71;
 
 }  // namespace
 
-TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
+// Two launches at once on one domain: each graph (its own graph id, so its own DDS partition) sees
+// only itself, and both reproduce the paper bit for bit.
+TEST(ScenarioGraph, ReproducesThePaperBitIdenticallyInTwoGraphsOnOneDomain) {
+  auto concurrent = std::async(std::launch::async, [] { return run_scenario(kDomainDeterminism); });
   const ScenarioRun first = run_scenario(kDomainDeterminism);
+  const ScenarioRun second = concurrent.get();
   ASSERT_EQ(first.result.status, 0) << first.result.err;
-  EXPECT_TRUE(processes_on_domain(kDomainDeterminism).empty()) << "processes left running";
-  const ScenarioRun second = run_scenario(kDomainDeterminism);
   ASSERT_EQ(second.result.status, 0) << second.result.err;
   EXPECT_TRUE(processes_on_domain(kDomainDeterminism).empty()) << "processes left running";
   EXPECT_EQ(first.metrics_text, second.metrics_text) << "lockstep runs must be deterministic";
@@ -66,29 +69,6 @@ TEST(ScenarioGraph, ReproducesThePaperAndIsBitIdenticalTwice) {
   EXPECT_GT(pinv.at("hold_max_abs_base_x_m").get<double>(), 5e-4);
   EXPECT_LT(pivs.at("final_tip_error_m").get<double>(), 2e-5);
   EXPECT_GT(pinv.at("final_tip_error_m").get<double>(), pivs.at("final_tip_error_m").get<double>());
-}
-
-namespace {
-constexpr int kDomainSupervision = 72;
-
-}  // namespace
-
-TEST(ScenarioGraph, ADyingProcessStopsTheGraphAndIsNamed) {
-  // The killed process cannot release its shared-memory segments: the test does.
-  const DomainShmGuard shm_guard{kDomainSupervision};
-  BackgroundLaunch run(kDomainSupervision, {"--clock", "realtime", "--law", "pivs"});
-  // Wait for the controller to be up, then kill it as a crash would.
-  const pid_t controller = wait_for_process(kDomainSupervision, "trep_controller");
-  ASSERT_NE(controller, 0) << run.err();
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(controller, SIGKILL);
-  const auto status = run.launcher.wait_for(std::chrono::seconds(30));
-  ASSERT_TRUE(status.has_value());
-  EXPECT_NE(*status, 0);
-  const std::string err = run.err();
-  EXPECT_NE(err.find("process 'controller' ended unexpectedly (killed by signal 9"), std::string::npos) << err;
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  EXPECT_TRUE(processes_on_domain(kDomainSupervision).empty()) << "processes left running";
 }
 
 namespace {

@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "trep/components/convert.hpp"
@@ -123,8 +125,24 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
   DdsStateSink sink(state_writer, options.source);
   PeriodicDriver driver(backend, params, options.driver, sink);
   Mailbox mailbox;
+  // Commands move the robot: only the graph's controller is obeyed (the first command writer of a
+  // participant named trep_controller); anyone else's are counted and dropped.
+  std::atomic<std::uint64_t> foreign_commands{0};
+  std::mutex controller_mutex;
+  std::optional<eprosima::fastdds::dds::InstanceHandle_t> controller_writer;
+  auto from_controller = [&](const eprosima::fastdds::dds::InstanceHandle_t& writer) {
+    std::lock_guard<std::mutex> lock(controller_mutex);
+    if (!controller_writer && participant.participant_name_of(writer) == dds::kControllerParticipant)
+      controller_writer = writer;
+    return controller_writer && *controller_writer == writer;
+  };
   dds::Reader<JointCommand, JointCommandPubSubType> command_reader(
-      participant, dds::kCommandTopic, dds::kStreamReaderProfile, [&](const JointCommand& msg, const auto&) {
+      participant, dds::kCommandTopic, dds::kStreamReaderProfile, [&](const JointCommand& msg, const auto& info) {
+        if (!from_controller(info.publication_handle)) {
+          if (foreign_commands++ == 0)
+            spdlog::warn("a command from a writer other than the graph's controller was ignored (counted from here on)");
+          return;
+        }
         if (lockstep) {
           driver.on_command(msg.seq(), to_command(msg));
         } else {
@@ -181,11 +199,13 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     report.stale_commands = mailbox.stale();
     report.unexpected_commands = mailbox.unexpected();
   }
+  report.foreign_commands = foreign_commands.load();
   // The plant stops first (a robot must not wait for acknowledgements), then the readers get every
   // state before this process (and its writer history) goes away; bounded, so a dead reader cannot
   // hold the exit.
   activation.end();
-  state_writer.wait_for_acknowledgments(std::chrono::seconds(2));
+  if (!dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, state_writer))
+    spdlog::warn("some readers did not acknowledge the last states within {} ms", dds::kAcknowledgmentBudget.count());
   spdlog::info("{}", report.summary(options.driver.period_s));
   int code = 0;
   if (!report.fault.empty()) {

@@ -16,6 +16,7 @@ struct CommonOptions {
   std::string qos_file;        // empty: TREP_QOS_FILE or deploy/qos.xml
   std::string model_file;      // empty: model/trep_r.yaml
   std::string log_level;       // empty: TREP_LOG_LEVEL or info
+  std::string graph;           // empty: TREP_GRAPH or "default"
 
   dds::DdsOptions dds() const;
   std::string model_path() const;

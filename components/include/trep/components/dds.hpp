@@ -10,12 +10,15 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <functional>
 #include <map>
 #include <mutex>
+#include <memory>
+#include <optional>
 #include <string>
 
 namespace trep::dds {
@@ -39,10 +42,27 @@ inline constexpr const char* kLatchedReaderProfile = "latched_reader";
 struct DdsOptions {
   int domain_id = 0;
   std::string qos_file;  // Fast DDS XML profiles; must define participant profile "trep_participant"
+  // The graph this process belongs to: its endpoints are in the DDS partition graph_partition(graph),
+  // so graphs sharing a domain never see each other.
+  std::string graph = kDefaultGraph;
+  static constexpr const char* kDefaultGraph = "default";
 };
 
 // TREP_DOMAIN if set (validated), else `fallback`; throws std::runtime_error on a bad value.
 int domain_from_env(int fallback = 0);
+// TREP_GRAPH if set (validated), else "default".
+std::string graph_from_env();
+// "" for a valid graph id, else what is wrong with it.
+std::string graph_id_problem(const std::string& graph);
+// Throws std::invalid_argument naming `what` unless `graph` is 1..64 of [A-Za-z0-9_.-] (no
+// partition wildcards, so one graph never matches another).
+void validate_graph_id(const std::string& graph, const std::string& what);
+// "trep.<graph>": the DDS partition of every publisher and subscriber of the graph.
+std::string graph_partition(const std::string& graph);
+// The participant property that announces the graph in discovery (for tools).
+inline constexpr const char* kGraphProperty = "trep.graph";
+// The controller's participant name: the plant obeys command writers of this participant only.
+inline constexpr const char* kControllerParticipant = "trep_controller";
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
 
@@ -79,10 +99,15 @@ class Participant {
   void delete_writer(eprosima::fastdds::dds::DataWriter* writer);
   void delete_reader(eprosima::fastdds::dds::DataReader* reader);
   eprosima::fastdds::dds::DomainParticipant* get() { return participant_; }
+  // The name the participant of `writer` (a sample's publication handle) announced in discovery;
+  // "" if that participant is unknown (not discovered, or gone).
+  std::string participant_name_of(const eprosima::fastdds::dds::InstanceHandle_t& writer) const;
 
  private:
+  class Discovery;
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TypeSupport& type);
 
+  std::unique_ptr<Discovery> discovery_;  // outlives participant_, which calls it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -121,6 +146,25 @@ class Writer : private eprosima::fastdds::dds::DataWriterListener {
   MatchCounter matches_;
   eprosima::fastdds::dds::DataWriter* writer_;
 };
+
+// How long a process waits at exit for its readers to acknowledge what it wrote, all writers
+// together: a reader that died (it never acknowledges) costs this once, so the graph still stops
+// promptly after a kill -9 of one of its processes.
+inline constexpr std::chrono::milliseconds kAcknowledgmentBudget{1000};
+
+// Waits until every reliable reader of each writer acknowledged what it was sent, all within one
+// `budget`; false if some did not.
+template <class... Writers>
+bool wait_for_acknowledgments(std::chrono::milliseconds budget, Writers&... writers) {
+  const auto deadline = std::chrono::steady_clock::now() + budget;
+  auto left = [&] {
+    return std::max(std::chrono::milliseconds(0),
+                    std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+  };
+  bool all = true;
+  ((all = writers.wait_for_acknowledgments(left()) && all), ...);
+  return all;
+}
 
 // Delivers each valid sample to `on_sample` on the DDS listener thread (the lowest-latency path).
 template <class Msg, class PubSubType>

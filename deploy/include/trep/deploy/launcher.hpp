@@ -34,6 +34,7 @@ struct LaunchConfig {
   std::string model_file;
   std::string qos_file;
   int domain_id = 0;
+  std::string graph;  // the graph id (DDS partition trep.<graph>); empty: one of this launch's own
   std::string clock = "lockstep";
   int rt_priority = 80;  // real-time runs: SCHED_FIFO of the plant (controller one below, emulator one above); 0 off
   std::string plant = "sim";         // a PlantProcess key

@@ -83,6 +83,8 @@ class Writer {
   // With the caller's id (e.g. when copying a file): the id must be unused (schema id not 0).
   void add_schema(const Schema& schema);
   void add_channel(const Channel& channel);
+  // A Metadata record (ends the open chunk first; indexed in the summary).
+  void add_metadata(const std::string& name, const std::map<std::string, std::string>& metadata);
 
   // Appends a Message record to the open chunk (opening one if needed). A chunk is closed before
   // a message whose log time would make it span more than chunk_duration_ns, and after a message
@@ -124,6 +126,7 @@ struct FileInfo {
   std::string profile, library;  // from the Header
   std::vector<Schema> schemas;
   std::vector<Channel> channels;
+  std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;  // Metadata records, in file order
   std::map<std::uint16_t, std::uint64_t> message_count;  // per channel
   std::uint64_t messages = 0, chunks = 0, start_time_ns = 0, end_time_ns = 0;
   std::uint64_t corrupt_chunks = 0;  // chunks skipped (bad CRC, bad compressed data)

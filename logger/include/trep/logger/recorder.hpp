@@ -3,6 +3,8 @@
 // config) and writes the serialized payloads as they arrived into one MCAP file per run.
 // Schema: encoding omgidl, name = scoped IDL struct name, data = the IDL text; message encoding cdr;
 // channel metadata: the reader's QoS; log time = receive time, publish time = source timestamp.
+// Metadata records: "trep.recording" (graph, dds_partition, domain_id) at the start, and
+// "trep.sources" (topic -> how many writers were recorded) at the end.
 #include <string>
 #include <vector>
 
@@ -10,6 +12,9 @@
 #include "trep/logger/mcap.hpp"
 
 namespace trep::logger {
+
+inline constexpr const char* kRecordingMetadata = "trep.recording";
+inline constexpr const char* kSourcesMetadata = "trep.sources";
 
 struct TopicSpec {
   std::string topic;

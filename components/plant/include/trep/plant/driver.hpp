@@ -101,6 +101,7 @@ struct RunReport {
   std::uint64_t stop_seq = 0;          // the first period that held the safe command
   GateCounters gate;
   std::uint64_t stale_commands = 0, unexpected_commands = 0, publish_failures = 0;
+  std::uint64_t foreign_commands = 0;  // from a writer other than the graph's controller: never applied
   std::uint64_t schedule_slips = 0;    // real time: the schedule restarted after a stall of more than a period
   double wall_s = 0;
 
