@@ -9,27 +9,76 @@
 #include <fstream>
 
 namespace trep::config {
+namespace {
+
+// Keys and values end up in one-line messages: control characters are shown escaped.
+std::string printable(const std::string& text) {
+  std::string out;
+  for (unsigned char c : text) out += c < 0x20 || c == 0x7f ? fmt::format("\\x{:02x}", c) : std::string(1, char(c));
+  return out;
+}
+
+// Walks the whole document once: duplicate keys anywhere, and a bound on the nodes visited, so
+// that aliases nested into an exponential tree fail here instead of in whoever walks it next.
+void check_document(const YAML::Node& node, const std::string& origin, const std::string& path, std::size_t& visited) {
+  if (++visited > kMaxNodes)
+    throw ConfigError(fmt::format("{}: more than {} values (aliases counted at each use): not a configuration file",
+                                  origin, kMaxNodes));
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) check_document(node[i], origin, fmt::format("{}[{}]", path, i), visited);
+  } else if (node.IsMap()) {
+    std::vector<std::string> seen;
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) throw ConfigError(fmt::format("{}: {}: a key must be a plain value", origin,
+                                                              path.empty() ? "(top level)" : path));
+      const std::string key = printable(kv.first.Scalar());
+      const std::string child = path.empty() ? key : path + "." + key;
+      if (std::find(seen.begin(), seen.end(), key) != seen.end())
+        throw ConfigError(fmt::format("{}: {}: duplicate key", origin, child));
+      seen.push_back(key);
+      check_document(kv.second, origin, child, visited);
+    }
+  }
+}
+
+void check_root(const YAML::Node& root, const std::string& origin) {
+  if (!root.IsMap())
+    throw ConfigError(fmt::format("{}: (top level): expected a mapping of keys, got {}", origin,
+                                  root.IsNull() ? "an empty document" : "a single value or a list"));
+  std::size_t visited = 0;
+  check_document(root, origin, "", visited);
+}
+
+}  // namespace
 
 Node Node::load_file(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(fmt::format("{}: cannot open configuration file", path));
-  try {
-    return Node(YAML::LoadFile(path), path, "");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}: line {}: invalid YAML: {}", path, e.mark.line + 1, e.msg));
-  }
+  std::string text;
+  text.resize(kMaxFileBytes + 1);
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxFileBytes)
+    throw ConfigError(fmt::format("{}: larger than {} bytes: not a configuration file", path, kMaxFileBytes));
+  return from_string(text, path);
 }
 
 Node Node::from_string(const std::string& text, const std::string& origin) {
+  if (text.find('\0') != std::string::npos)
+    throw ConfigError(fmt::format("{}: holds NUL bytes: not a YAML text file", origin));
+  YAML::Node root;
   try {
-    return Node(YAML::Load(text), origin, "");
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(fmt::format("{}: line {}: invalid YAML: {}", origin, e.mark.line + 1, e.msg));
+    throw ConfigError(fmt::format("{}: line {}: invalid YAML: {}", origin, e.mark.line + 1, printable(e.msg)));
   }
+  check_root(root, origin);
+  return Node(root, origin, "");
 }
 
 void Node::fail(const std::string& message) const {
-  throw ConfigError(fmt::format("{}: {}: {}", origin_, path_.empty() ? "(top level)" : path_, message));
+  throw ConfigError(
+      fmt::format("{}: {}: {}", origin_, path_.empty() ? "(top level)" : printable(path_), printable(message)));
 }
 
 Node Node::operator[](const std::string& key) const {
@@ -109,6 +158,24 @@ double Node::as_positive() const {
 double Node::as_nonnegative() const {
   const double v = as_double();
   if (v < 0.0) fail(fmt::format("must be >= 0, got {}", v));
+  return v;
+}
+
+double Node::as_in(double min, double max) const {
+  const double v = as_double();
+  if (v < min || v > max) fail(fmt::format("must be in [{}, {}], got {}", min, max, v));
+  return v;
+}
+
+double Node::as_positive_up_to(double max) const {
+  const double v = as_double();
+  if (!(v > 0.0) || v > max) fail(fmt::format("must be in (0, {}], got {}", max, v));
+  return v;
+}
+
+long Node::as_int_in(long min, long max) const {
+  const long v = as_int();
+  if (v < min || v > max) fail(fmt::format("must be an integer in [{}, {}], got {}", min, max, v));
   return v;
 }
 

@@ -37,17 +37,9 @@ model::Vec3 vec3(const config::Node& n) {
 
 void expect_keys(const config::Node& map, std::initializer_list<const char*> allowed) { map.expect_only(allowed); }
 
-double number_in(const config::Node& n, double min, double max) {
-  const double v = n.as_double();
-  if (v < min || v > max) n.fail(fmt::format("must be in [{}, {}], got {}", min, max, v));
-  return v;
-}
+double number_in(const config::Node& n, double min, double max) { return n.as_in(min, max); }
 
-long integer_in(const config::Node& n, long min, long max) {
-  const long v = n.as_int();
-  if (v < min || v > max) n.fail(fmt::format("must be an integer in [{}, {}], got {}", min, max, v));
-  return v;
-}
+long integer_in(const config::Node& n, long min, long max) { return n.as_int_in(min, max); }
 
 double DeviceConfig::gauge_range_m() const {
   return std::min(gauge_adc_max_counts - gauge_offset_counts, gauge_offset_counts - gauge_adc_min_counts) /
@@ -96,7 +88,7 @@ DeviceConfig parse_device_config(const config::Node& root, const model::Limits& 
   } else {
     c.dq_max_rad_s = model_limits.dq_rad_s;
   }
-  c.base_x_max_m = limits["base_x_max_m"].as_positive();
+  c.base_x_max_m = limits["base_x_max_m"].as_positive_up_to(model::kMaxBaseDeflectionM);
 
   const config::Node enc = root["encoders"];
   expect_keys(enc, {"counts_per_rev", "counts_per_rad", "zero_offset_counts"});

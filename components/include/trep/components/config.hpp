@@ -16,9 +16,14 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+inline constexpr std::size_t kMaxFileBytes = 1 << 20;
+inline constexpr std::size_t kMaxNodes = 100000;
+
 class Node {
  public:
-  // Throws ConfigError when the file is missing or not valid YAML.
+  // Throws ConfigError when the file is missing, not valid YAML, not a mapping at the top, larger
+  // than kMaxFileBytes or kMaxNodes (aliases counted at each use: a "billion laughs" file), or
+  // holds a key twice in one mapping (yaml-cpp would silently read the first).
   static Node load_file(const std::string& path);
   static Node from_string(const std::string& text, const std::string& origin);
 
@@ -37,6 +42,17 @@ class Node {
   double as_double() const;  // finite
   double as_positive() const;  // finite and > 0
   double as_nonnegative() const;  // finite and >= 0
+  // Finite and in [min, max] (in (0, max] for as_positive_up_to); else "must be in [min, max], got v".
+  double as_in(double min, double max) const;
+  double as_positive_up_to(double max) const;
+  long as_int_in(long min, long max) const;
+  // Each entry in [min, max]; the entry's index is in the message.
+  template <std::size_t N>
+  std::array<double, N> as_array_in(double min, double max) const {
+    std::array<double, N> a = as_array<N>();
+    for (std::size_t i = 0; i < N; ++i) a[i] = at(i).as_in(min, max);
+    return a;
+  }
   long as_int() const;
   bool as_bool() const;
   std::string as_string() const;
