@@ -25,7 +25,7 @@ std::string CommonOptions::model_path() const {
 
 void add_common_options(CLI::App& app, CommonOptions& options) {
   app.add_option("--domain", options.domain_id, "DDS domain id (default: $TREP_DOMAIN or 0)")
-      ->check(CLI::Range(0, 232));
+      ->check(integer_in(0, 232));
   app.add_option("--qos", options.qos_file, "Fast DDS QoS XML profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")
       ->check(CLI::ExistingFile);
   app.add_option("--model", options.model_file, "TREP-R model YAML (default: model/trep_r.yaml)");
@@ -38,7 +38,7 @@ int run_main(const std::string& name, const CommonOptions& options, const std::f
     log::init(name, options.log_level);
     const int code = body();
     eprosima::fastdds::dds::Log::Flush();
-    return code;
+    return code == 0 && dds::listener_exceptions() > 0 ? 2 : code;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
     eprosima::fastdds::dds::Log::Flush();

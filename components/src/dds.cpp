@@ -6,6 +6,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <trepTypeObject.h>
 
 #include <cstdlib>
@@ -13,12 +14,25 @@
 #include <stdexcept>
 
 #include "trep/components/paths.hpp"
+#include "trep/components/shutdown.hpp"
 
 namespace trep::dds {
 
 using eprosima::fastdds::dds::DomainParticipantFactory;
 using eprosima::fastrtps::types::ReturnCode_t;
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+std::atomic<std::uint64_t> listener_exception_count{0};
+}  // namespace
+
+void report_listener_exception(const std::string& topic, const char* what) {
+  ++listener_exception_count;
+  spdlog::error("{}: a sample's handling failed, stopping: {}", topic, what);
+  Shutdown::request();
+}
+
+std::uint64_t listener_exceptions() { return listener_exception_count.load(); }
 
 int domain_from_env(int fallback) {
   const char* text = std::getenv("TREP_DOMAIN");

@@ -37,7 +37,18 @@ struct ControllerNode::Impl {
 
   void on_plan(const TrajectoryPlan& msg) {
     std::lock_guard<std::mutex> lock(mutex);
-    plan = trajectory::from_message(msg);
+    if (rejected_plans > 0) return;
+    try {
+      plan = trajectory::from_message(msg);
+    } catch (const std::exception& e) {
+      // A robot must not move on a plan it cannot trust: no more answers, and the process stops.
+      ++rejected_plans;
+      plan.reset();
+      pending_states.clear();
+      spdlog::error("{}: rejected the plan, stopping: {}", dds::kTrajectoryTopic, e.what());
+      Shutdown::request();
+      return;
+    }
     spdlog::info("trajectory plan '{}' received: {} segments from plant time {:.6f} s, {:.3f} s long", plan->name,
                  plan->segments.size(), plan->t_origin_s, plan->end_time_s());
     answer_pending();
@@ -51,6 +62,7 @@ struct ControllerNode::Impl {
 
   void on_state(const PlantState& msg) {
     std::lock_guard<std::mutex> lock(mutex);
+    if (rejected_plans > 0) return;
     if (!plan || !ready) {
       // Answered as soon as the plan and the readers are there: in lockstep the plant waits for it;
       // in real time the plant may already tick, and every state still gets its answer (late).
@@ -138,6 +150,7 @@ struct ControllerNode::Impl {
   BaseEstimator base_estimator;
   trep::BaseEstimate estimate;
   std::uint64_t guard_count = 0;
+  std::uint64_t rejected_plans = 0;
   std::uint64_t answered = 0;
   // Declaration order = construction order: writers exist before readers can call back.
   dds::Participant participant;
@@ -166,6 +179,8 @@ int ControllerNode::run() {
       },
       timeout);
   if (matched == WaitOutcome::Shutdown) {
+    std::lock_guard<std::mutex> lock(impl.mutex);
+    if (impl.rejected_plans > 0) return 2;
     spdlog::info("interrupted while waiting for the graph");
     return 0;
   }
@@ -192,8 +207,9 @@ int ControllerNode::run() {
                e.valid ? "" : ", not yet valid");
   std::lock_guard<std::mutex> lock(impl.mutex);
   spdlog::info("stopping: answered {} states, {} guard activations", impl.answered, impl.guard_count);
-  exit_if_teardown_hangs(0);
-  return 0;
+  const int code = impl.rejected_plans > 0 ? 2 : 0;
+  exit_if_teardown_hangs(code);
+  return code;
 }
 
 }  // namespace trep::controller

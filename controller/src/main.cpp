@@ -19,20 +19,20 @@ int main(int argc, char** argv) {
   int command_readers = 1, diagnostics_readers = 0, estimate_readers = 0;
   app.add_option("--estimate-readers", estimate_readers,
                  "readers of trep/controller/base_estimate that must match before the first answer (default 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(trep::integer_in(0, trep::kMaxReaders));
   double start_timeout_s = 30;
   app.add_option("--command-readers", command_readers,
                  "readers of the command that must match before the first answer (default 1: the plant)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(trep::integer_in(0, trep::kMaxReaders));
   app.add_option("--diagnostics-readers", diagnostics_readers,
                  "readers of the diagnostics that must match before the first answer (default 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(trep::integer_in(0, trep::kMaxReaders));
   int rt_priority = 0;
   app.add_option("--rt-priority", rt_priority,
                  "SCHED_FIFO priority and locked memory for every thread, for a real-time plant (default 0: normal scheduling)")
-      ->check(CLI::Range(0, 99));
+      ->check(trep::integer_in(0, 99));
   app.add_option("--start-timeout", start_timeout_s, "seconds to wait for those readers (default 30)")
-      ->check(CLI::PositiveNumber);
+      ->check(trep::positive_up_to(trep::kMaxStartTimeoutS, "s"));
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_controller")) return *code;
   return trep::run_main("trep_controller", common, [&] {
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());

@@ -8,6 +8,7 @@
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/pivs.hpp"
 #include "trep/deploy/launcher.hpp"
+#include "trep/trajectory/trajectory.hpp"
 
 int main(int argc, char** argv) {
   trep::Shutdown::install();
@@ -23,12 +24,13 @@ int main(int argc, char** argv) {
   app.add_option("--clock", clock, "lockstep or realtime (overrides clock)");
   app.add_option("--plant", plant, "the plant process: " + trep::deploy::plant_keys() + " (overrides plant)");
   app.add_option("--device", device, "hw: emulator (start trep_robot_emulator too) or robot (overrides hw.emulator)");
-  app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")->check(CLI::PositiveNumber);
+  app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")
+      ->check(trep::finite_in(trep::kMinRadiusM, trep::kMaxRadiusM, "m"));
   app.add_option("--rt-priority", rt_priority,
                  "real-time runs: SCHED_FIFO priority of the plant, the controller one below, the emulator one above "
                  "(overrides rt_priority, default 80; 0: normal scheduling)")
-      ->check(CLI::Range(0, 98));
-  app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(CLI::Range(0, 232));
+      ->check(trep::integer_in(0, 98));
+  app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(trep::integer_in(0, 232));
   bool no_logger = false, no_plots = false;
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
@@ -70,7 +72,14 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("--device: expected emulator or robot, got '" + device + "'");
       config.hw.emulator = device == "emulator";
     }
-    if (radius > 0) config.radius_m = radius;
+    if (radius > 0) {
+      try {
+        trep::trajectory::checked_circle(trep::model::load_model(config.model_file), radius);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("--radius: ") + e.what());
+      }
+      config.radius_m = radius;
+    }
     if (no_logger) {
       config.logger = false;
       // Friction is identified from a run's log: without the logger, runs that need it cannot start.

@@ -80,17 +80,14 @@ int main(int argc, char** argv) {
   trep::plant::add_plant_node_flags(app, options, clock);
   app.add_option("--connect-timeout", bridge.connect_timeout_s,
                  "seconds to wait for the robot's first sensor packet (default 30)")
-      ->check(CLI::PositiveNumber);
+      ->check(trep::positive_up_to(trep::kMaxStartTimeoutS, "s"));
   app.add_option("--paced-receive-timeout", bridge.paced_receive_timeout_s,
                  "a paced robot (no clock of its own) is silent after this many seconds (default 5)")
-      ->check(CLI::PositiveNumber);
+      ->check(trep::positive_up_to(60, "s"));
   app.add_option("--settle", bridge.settle_s, "seconds held at rest after homing, before the run (default 0.5)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(trep::finite_in(0, 60, "s"));
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_hw_bridge")) return *code;
   return trep::run_main("trep_hw_bridge", common, [&] {
-    trep::plant::require_finite("--connect-timeout", bridge.connect_timeout_s);
-    trep::plant::require_finite("--paced-receive-timeout", bridge.paced_receive_timeout_s);
-    trep::plant::require_finite("--settle", bridge.settle_s);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
     bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);

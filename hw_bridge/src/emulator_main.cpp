@@ -1,9 +1,11 @@
 // trep_robot_emulator: TREP-R's I/O computer on loopback, speaking PROTOCOL.md over the Simbody plant.
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "trep/components/app.hpp"
 #include "trep/components/realtime.hpp"
@@ -34,25 +36,26 @@ int main(int argc, char** argv) {
   int rt_priority = 81;
   app.add_option("--rt-priority", rt_priority,
                  "real time: SCHED_FIFO priority and locked memory (default 81, above the bridge; 0: normal scheduling)")
-      ->check(CLI::Range(0, 99));
+      ->check(trep::integer_in(0, 99));
   app.add_flag("--paced", paced, "step only on commands: send sensor k, wait for its answer, step (deterministic)");
   app.add_option("--paced-timeout", paced_timeout_s,
                  "--paced: seconds a period waits for its answer before it counts as missed (default: the config's)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--duration", duration_s, "robot time to run [s] (default 0: until stopped)")->check(CLI::NonNegativeNumber);
+      ->check(trep::positive_up_to(60, "s"));
+  app.add_option("--duration", duration_s, "robot time to run [s] (default 0: until stopped)")
+      ->check(trep::finite_in(0, trep::kMaxRunS, "s"));
   app.add_option("--bridge", bridge, "HOST:PORT the sensor packets go to (default: the device file's transport.bridge)");
   app.add_option("--port", port, "own UDP port on 127.0.0.1, 0 = ephemeral (default: the device file's transport.robot)")
-      ->check(CLI::Range(0, 65535));
+      ->check(trep::integer_in(0, 65535));
   app.add_option("--log", log_file, "CSV of what was applied, one line per period");
   app.add_option("--initial-q-deg", initial_q_deg, "initial joint angles [deg], e.g. 90,0,0 (default: the model's)")
-      ->expected(3)->delimiter(',');
+      ->expected(3)->delimiter(',')->check(trep::finite_in(-360, 360, "deg"));
   app.add_option("--estop-at", estop_at_s, "press the e-stop at this robot time since the start [s]")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--seed", seed, "noise and loss seed (default: the config's)")->check(CLI::NonNegativeNumber);
+      ->check(trep::finite_in(0, trep::kMaxRunS, "s"));
+  app.add_option("--seed", seed, "noise and loss seed (default: the config's)")->check(trep::integer_in(0, 2147483647L));
   app.add_option("--delay-us", delay_us, "one-way transport delay [us], each direction (default: the config's)")
-      ->check(CLI::Range(0.0, 1e6));
+      ->check(trep::finite_in(0, 1e6, "us"));
   app.add_option("--loss", loss, "packet loss probability per direction, e.g. 0.01 (default: the config's)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(trep::finite_in(0, 1));
   if (const auto code = trep::parse_command_line(app, argc, argv, name)) return *code;
   return trep::run_main(name, common, [&] {
     namespace hw = trep::hw_bridge;
@@ -62,10 +65,7 @@ int main(int argc, char** argv) {
     if (app.count("--seed")) config.seed = static_cast<std::uint64_t>(seed);
     if (app.count("--delay-us")) config.delay_s = delay_us * 1e-6;
     if (app.count("--loss")) config.loss_probability = loss;
-    if (app.count("--paced-timeout")) {
-      if (!std::isfinite(paced_timeout_s)) throw std::runtime_error("--paced-timeout: expected a finite number");
-      config.paced_timeout_s = paced_timeout_s;
-    }
+    if (app.count("--paced-timeout")) config.paced_timeout_s = paced_timeout_s;
 
     hw::EmulatorOptions options;
     options.paced = paced;
@@ -82,8 +82,16 @@ int main(int argc, char** argv) {
     if (options.bridge.port == 0) throw std::runtime_error("--bridge: port 0 is not an address to send to");
     options.local = device.robot;
     if (port >= 0) options.local.port = static_cast<std::uint16_t>(port);
-    if (!initial_q_deg.empty())
-      options.initial_q_rad = trep::model::Vec3(initial_q_deg[0], initial_q_deg[1], initial_q_deg[2]) * (M_PI / 180.0);
+    if (!initial_q_deg.empty()) {
+      const trep::model::Vec3 q = trep::model::Vec3(initial_q_deg[0], initial_q_deg[1], initial_q_deg[2]) * (M_PI / 180.0);
+      const trep::model::Limits& limits = model.params.limits;
+      for (int j = 0; j < 3; ++j)
+        if (q[j] < limits.q_min_rad[j] || q[j] > limits.q_max_rad[j])
+          throw std::invalid_argument(fmt::format("--initial-q-deg: joint {} at {} deg is outside its limits [{:g}, {:g}] deg",
+                                                  j + 1, initial_q_deg[j], limits.q_min_rad[j] * 180.0 / M_PI,
+                                                  limits.q_max_rad[j] * 180.0 / M_PI));
+      options.initial_q_rad = q;
+    }
     if (app.count("--estop-at")) options.estop_at_s = estop_at_s;
 
     hw::RobotEmulator emulator(model, device, config, options);

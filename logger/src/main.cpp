@@ -27,9 +27,9 @@ int main(int argc, char** argv) {
   app.add_option("--compression", compression, "zstd (default), lz4 or none (overrides the config)")
       ->check(CLI::IsMember({"zstd", "lz4", "none"}));
   app.add_option("--chunk-ms", chunk_ms, "close a chunk after this much data time [ms] (default 100)")
-      ->check(CLI::PositiveNumber);
+      ->check(trep::positive_up_to(60000, "ms"));
   app.add_option("--chunk-bytes", chunk_bytes, "close a chunk at this uncompressed size (default 1 MiB)")
-      ->check(CLI::Range(1024L, 1L << 30));
+      ->check(trep::integer_in(1024L, 1L << 30));
   bool best_effort = false;
   app.add_flag("--best-effort", best_effort,
                "read the stream topics best-effort: a stalled logger does not hold the writers, but may miss samples (counted; overrides the config)");

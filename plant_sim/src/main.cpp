@@ -14,13 +14,13 @@ int main(int argc, char** argv) {
   std::string clock = "lockstep";
   double base_x0 = 0;
   trep::plant::add_plant_node_flags(app, options, clock);
+  // Simbody asserts on an accuracy of 1 or more; below 1e-12 a step costs more than the period.
   app.add_option("--accuracy", sim.integrator_accuracy, "integrator accuracy (default 1e-8)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--base-x0", base_x0, "initial base deflection [m] (default: the model's)");
+      ->check(trep::finite_in(1e-12, 1e-2));
+  app.add_option("--base-x0", base_x0, "initial base deflection [m] (default: the model's)")
+      ->check(trep::finite_in(-trep::model::kMaxBaseDeflectionM, trep::model::kMaxBaseDeflectionM, "m"));
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_plant_sim")) return *code;
   return trep::run_main("trep_plant_sim", common, [&] {
-    trep::plant::require_finite("--accuracy", sim.integrator_accuracy);
-    trep::plant::require_finite("--base-x0", base_x0);
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
     sim.velocity_servo = model.velocity_servo;

@@ -152,6 +152,28 @@ Plan circle_scenario(const Vec2& start, const model::CircleScenario& circle, dou
   return plan;
 }
 
+void check_reach(const model::ModelParams& params, const Plan& plan) {
+  double farthest_m = 0;
+  for (const Segment& s : plan.segments) {
+    const double seg_m = s.kind == SegmentKind::Arc ? s.centre.norm() + s.radius_m : std::max(s.start.norm(), s.end.norm());
+    farthest_m = std::max(farthest_m, seg_m);
+  }
+  if (!(farthest_m < params.reach_m()))
+    throw std::invalid_argument(fmt::format("the path reaches {:.4g} m from joint 1, beyond the arm's reach of {:.4g} m",
+                                            farthest_m, params.reach_m()));
+}
+
+Plan checked_circle(const model::TrepModel& model, double radius_m) {
+  const Vec2 start = model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q);
+  try {
+    Plan plan = circle_scenario(start, model.circle, radius_m);
+    check_reach(model.params, plan);
+    return plan;
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(fmt::format("a circle of radius {} m from the initial tip: {}", radius_m, e.what()));
+  }
+}
+
 Plan load_plan(const std::string& path, const Vec2& start) {
   const config::Node root = config::Node::load_file(path);
   root.expect_only({"name", "segments"});

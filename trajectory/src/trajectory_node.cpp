@@ -18,12 +18,27 @@ namespace trep::trajectory {
 int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptions& options,
                         const dds::DdsOptions& dds_options) {
   auto build = [&](const model::Vec2& start) {
-    return options.plan_file.empty()
-               ? circle_scenario(start, model.circle, options.radius_m.value_or(model.circle.radius_m))
-               : load_plan(options.plan_file, start);
+    Plan plan = options.plan_file.empty()
+                    ? circle_scenario(start, model.circle, options.radius_m.value_or(model.circle.radius_m))
+                    : load_plan(options.plan_file, start);
+    check_reach(model.params, plan);
+    return plan;
   };
-  // Validate a YAML plan before joining the graph, so a bad file fails at start-up.
-  if (!options.plan_file.empty()) build(model::Vec2::Zero());
+  // Validate the plan from the model's initial tip before joining the graph, so a bad file or an
+  // unreachable circle fails at start-up naming its source.
+  if (options.plan_file.empty()) {
+    try {
+      checked_circle(model, options.radius_m.value_or(model.circle.radius_m));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(options.radius_source + ": " + e.what());
+    }
+  } else {
+    try {
+      build(model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(options.plan_file + ": " + e.what());
+    }
+  }
 
   dds::Participant participant("trep_trajectory", dds_options);
   dds::Writer<TrajectoryPlan, TrajectoryPlanPubSubType> writer(participant, dds::kTrajectoryTopic,
@@ -47,13 +62,21 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
     return 0;
   }
   std::condition_variable anchored;
+  bool failed = false;
   auto state_reader = std::make_unique<dds::Reader<PlantState, PlantStatePubSubType>>(
       participant, dds::kPlantStateTopic, dds::kStreamReaderProfile, [&](const PlantState& msg, const auto&) {
         {
           std::lock_guard<std::mutex> lock(mutex);
-          if (published) return;
+          if (published || failed) return;
           const model::RobotState s = convert::to_robot_state(msg);
-          publish(model::tip_position(model.params, s.base_x_m, s.q), msg.stamp_s());
+          try {
+            publish(model::tip_position(model.params, s.base_x_m, s.q), msg.stamp_s());
+          } catch (const std::exception& e) {
+            // From a plant state the start-up check did not foresee: no plan rather than a wrong one.
+            spdlog::error("{}: no plan from the first state: {}", dds::kPlantStateTopic, e.what());
+            failed = true;
+            Shutdown::request();
+          }
         }
         anchored.notify_all();
       });
@@ -61,6 +84,10 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   {
     std::unique_lock<std::mutex> lock(mutex);
     while (!published && !Shutdown::requested()) anchored.wait_for(lock, std::chrono::milliseconds(50));
+    if (failed) {
+      exit_if_teardown_hangs(2);
+      return 2;
+    }
   }
   // The plan is out: stop receiving states, every one would cost the graph a wake-up here.
   state_reader.reset();

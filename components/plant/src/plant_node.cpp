@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "trep/components/command_line.hpp"
 #include "trep/components/convert.hpp"
 #include "trep/components/exit_guard.hpp"
 #include "trep/components/realtime.hpp"
@@ -74,26 +75,26 @@ void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string&
   DriverOptions& driver = options.driver;
   app.add_option("--clock", clock, fmt::format("lockstep (deterministic; a plant that can step) or realtime (default {})", clock));
   app.add_option("--duration", driver.duration_s, "run length [s] on the plant's clock (default: until the plan's end)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(positive_up_to(kMaxRunS, "s"));
   app.add_option("--expect-readers", options.expect_state_readers,
                  "state readers that must match before the first state (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, kMaxReaders));
   app.add_option("--start-timeout", options.start_timeout_s, "seconds to wait for the graph to match (default 30)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(kMaxStartTimeoutS, "s"));
   app.add_option("--command-timeout", driver.command_timeout_s,
                  "lockstep: seconds to wait for each command before failing (default 10)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(kMaxStartTimeoutS, "s"));
   app.add_option("--deadline-fraction", driver.deadline_fraction,
                  "realtime: part of the period after the state went out a command may take before it counts as late "
                  "(default 0.8)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(positive_up_to(1.0));
   app.add_option("--watchdog-periods", driver.watchdog_periods,
                  "realtime: periods without a fresh command before the safe stop latches (default 10, 0 off)")
-      ->check(CLI::Range(0, 1000));
+      ->check(integer_in(0, 1000));
   app.add_option("--rt-priority", options.rt_priority,
                  fmt::format("realtime: SCHED_FIFO priority and locked memory for every thread (default {}; 0: normal "
                              "scheduling)", options.rt_priority))
-      ->check(CLI::Range(0, 99));
+      ->check(integer_in(0, 99));
 }
 
 void enter_realtime_scheduling(const PlantNodeOptions& options) {
@@ -101,15 +102,7 @@ void enter_realtime_scheduling(const PlantNodeOptions& options) {
     log_realtime(enter_realtime(options.rt_priority), options.rt_priority);
 }
 
-void require_finite(const char* flag, double value) {
-  if (!std::isfinite(value)) throw std::invalid_argument(fmt::format("{}: expected a finite number", flag));
-}
-
 void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock, double period_s) {
-  require_finite("--duration", options.driver.duration_s);
-  require_finite("--start-timeout", options.start_timeout_s);
-  require_finite("--command-timeout", options.driver.command_timeout_s);
-  require_finite("--deadline-fraction", options.driver.deadline_fraction);
   options.driver.clock = parse_clock_mode(clock);
   options.driver.period_s = period_s;
 }

@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -122,6 +123,12 @@ class Writer : private eprosima::fastdds::dds::DataWriterListener {
   eprosima::fastdds::dds::DataWriter* writer_;
 };
 
+// An exception out of a reader's callback: logged as one line naming the topic, counted, and the
+// process asked to stop (Shutdown::request), instead of escaping into Fast DDS's thread.
+void report_listener_exception(const std::string& topic, const char* what);
+// How many callbacks threw; run_main turns a clean exit into exit code 2 when this is > 0.
+std::uint64_t listener_exceptions();
+
 // Delivers each valid sample to `on_sample` on the DDS listener thread (the lowest-latency path).
 template <class Msg, class PubSubType>
 class Reader : private eprosima::fastdds::dds::DataReaderListener {
@@ -129,7 +136,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   using Callback = std::function<void(const Msg&, const eprosima::fastdds::dds::SampleInfo&)>;
 
   Reader(Participant& participant, const std::string& topic, const std::string& profile, Callback on_sample)
-      : participant_(participant), on_sample_(std::move(on_sample)) {
+      : participant_(participant), topic_(topic), on_sample_(std::move(on_sample)) {
     // The callback must exist before the first sample can arrive.
     reader_ = participant.create_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), profile,
                                         this);
@@ -147,7 +154,12 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
     while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) on_sample_(sample_, info);
+      if (!info.valid_data) continue;
+      try {
+        on_sample_(sample_, info);
+      } catch (const std::exception& e) {
+        report_listener_exception(topic_, e.what());
+      }
     }
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
@@ -156,6 +168,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
 
   Participant& participant_;
+  std::string topic_;
   Callback on_sample_;
   Msg sample_;
   MatchCounter matches_;

@@ -68,6 +68,9 @@ struct RobotState {
   Vec3 dq = Vec3::Zero();
 };
 
+// Largest |x_b| a start state may hold: the base spring's modelled range (the bridge stops at 8 mm).
+inline constexpr double kMaxBaseDeflectionM = 0.05;
+
 struct CircleScenario {
   double radius_m = 0;
   double duration_s = 0;

@@ -62,6 +62,15 @@ double centre_direction_for_farthest_at(const Vec2& start, const Vec2& pivot, do
 // The scenario: one counter-clockwise circle from `start` by the centre rule, then a hold.
 Plan circle_scenario(const Vec2& start, const model::CircleScenario& circle, double radius_m);
 
+// Throws std::invalid_argument unless the whole path stays strictly inside the arm's reach
+// (model::ModelParams::reach_m) from joint 1 at rest, the origin: past it no posture tracks it.
+void check_reach(const model::ModelParams& params, const Plan& plan);
+
+// The scenario circle of `radius_m` from the model's initial tip, checked by check_reach: what a
+// start-up check builds before any DDS. Throws std::invalid_argument saying why; the caller names
+// the flag or key the radius came from.
+Plan checked_circle(const model::TrepModel& model, double radius_m);
+
 // A plan from YAML: {name, segments: [{line: {to: [x, y], duration_s}}, {arc: {centre: [x, y] |
 // centre_offset: [dx, dy], sweep_deg, duration_s}}, {hold: {duration_s}}]}, starting at `start`.
 // Throws config::ConfigError naming the key.

@@ -13,6 +13,7 @@ namespace trep::trajectory {
 struct TrajectoryNodeOptions {
   std::string plan_file;               // empty: the model's scenario circle
   std::optional<double> radius_m;      // circle radius override (e.g. the near-singular variant)
+  std::string radius_source = "scenario.circle.radius_m";  // the flag or key the radius came from, for errors
   bool start_from_model = false;       // start at the model's initial tip instead of the plant's
 };
 

@@ -36,11 +36,9 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
 // The flags every plant process shares (--clock with `clock`'s value as default, --duration,
 // --expect-readers, --start-timeout, --command-timeout, --deadline-fraction, --watchdog-periods).
 void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string& clock);
-// After parsing: the clock mode and the period into `options`; throws std::invalid_argument naming
-// the flag of a non-finite number (CLI11's range checks let "nan" through).
+// After parsing: the clock mode and the period into `options` (the numbers were range-checked by
+// the flags' validators, command_line.hpp).
 void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock, double period_s);
-// Throws std::invalid_argument "FLAG: expected a finite number" unless `value` is finite.
-void require_finite(const char* flag, double value);
 // Real time with rt_priority > 0: SCHED_FIFO and locked memory (components/realtime.hpp), logged.
 // Call after every input check and before the participant, so that every DDS thread inherits it.
 void enter_realtime_scheduling(const PlantNodeOptions& options);
