@@ -11,7 +11,7 @@ hw:
   device: hw_bridge/device.yaml          # scales, limits, tare, homing (the emulator reads it too)
   emulator: true                         # start trep_robot_emulator; false: the robot at the device file's address
   emulator_config: hw_bridge/emulator.yaml
-  paced_timeout_s: 5                     # lockstep: the paced emulator waits this long for each answer
+  paced_timeout_s: 5                     # (0, 60]; lockstep: the paced emulator waits this long for each answer
 output_dir: out/hw_emulator
 trajectory:
   radius_m: 0.07

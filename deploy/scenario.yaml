@@ -6,11 +6,11 @@ domain_id: 0                 # TREP_DOMAIN or --domain override it
 clock: lockstep              # lockstep (deterministic) or realtime
 plant: sim                   # sim: trep_plant_sim
 output_dir: out/scenario
-start_timeout_s: 30          # all participants must match within this
-run_timeout_s: 600           # a run taking longer is stopped and reported
+start_timeout_s: 30          # (0, 600]; all participants must match within this
+run_timeout_s: 600           # (0, 86400]; a run taking longer is stopped and reported
 trajectory:
-  radius_m: 0.07             # the model's circle; 0.0715 is the near-singular variant
-runs:                        # one after the other; each {law, name (default: law), friction, friction_scale}
+  radius_m: 0.07             # [0.001, 0.5] and inside the arm's reach; the model's circle; 0.0715 is the near-singular variant
+runs:                        # one after the other; each {law, name (default: law), friction, friction_scale (0, 10]}
   - law: pivs                # paper (21)-(24), b_b from the model
   - law: pinv                # b_b = 0: plain pseudoinverse control
   - law: pivs_velocity       # paper (25)-(26), through the plant's joint rate servo

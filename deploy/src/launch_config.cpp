@@ -2,8 +2,10 @@
 
 #include <stdexcept>
 
+#include "trep/components/command_line.hpp"
 #include "trep/components/config.hpp"
 #include "trep/controller/pivs.hpp"
+#include "trep/trajectory/trajectory.hpp"
 #include "trep/deploy/launcher.hpp"
 
 namespace trep::deploy {
@@ -58,18 +60,28 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (h.has("device")) c.hw.device_file = resolve(h["device"].as_string(), root);
     c.hw.emulator = h.get_bool("emulator", true);
     if (h.has("emulator_config")) c.hw.emulator_config = resolve(h["emulator_config"].as_string(), root);
-    if (h.has("emulator_initial_q_deg")) c.hw.emulator_initial_q_deg = h["emulator_initial_q_deg"].as_doubles(3);
-    if (h.has("paced_timeout_s")) c.hw.paced_timeout_s = h["paced_timeout_s"].as_positive();
+    if (h.has("emulator_initial_q_deg")) {
+      const auto q = h["emulator_initial_q_deg"].as_array_in<3>(-360.0, 360.0);
+      c.hw.emulator_initial_q_deg.assign(q.begin(), q.end());
+    }
+    if (h.has("paced_timeout_s")) c.hw.paced_timeout_s = h["paced_timeout_s"].as_positive_up_to(60.0);
     c.hw.robot = h.get_string("robot", "");
     c.hw.bind = h.get_string("bind", "");
   }
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);
-  if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive();
-  if (doc.has("run_timeout_s")) c.run_timeout_s = doc["run_timeout_s"].as_positive();
+  if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive_up_to(kMaxStartTimeoutS);
+  if (doc.has("run_timeout_s")) c.run_timeout_s = doc["run_timeout_s"].as_positive_up_to(kMaxRunS);
   if (doc.has("trajectory")) {
     const config::Node t = doc["trajectory"];
     t.expect_only({"radius_m", "plan"});
-    if (t.has("radius_m")) c.radius_m = t["radius_m"].as_positive();
+    if (t.has("radius_m")) {
+      c.radius_m = t["radius_m"].as_in(kMinRadiusM, kMaxRadiusM);
+      try {
+        trajectory::checked_circle(model::load_model(c.model_file), *c.radius_m);
+      } catch (const std::invalid_argument& e) {
+        t["radius_m"].fail(e.what());
+      }
+    }
     if (t.has("plan")) c.plan_file = resolve(t["plan"].as_string(), root);
   }
   if (doc.has("logger")) {
@@ -100,7 +112,7 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     spec.allow_safe_stop = r.get_bool("allow_safe_stop", false);
     spec.name = r.get_string("name", spec.law);
     spec.friction = r.get_string("friction", "");
-    if (r.has("friction_scale")) spec.friction_scale = r["friction_scale"].as_positive();
+    if (r.has("friction_scale")) spec.friction_scale = r["friction_scale"].as_positive_up_to(10.0);
     try {
       controller::parse_law(spec.law);
     } catch (const std::invalid_argument& e) {

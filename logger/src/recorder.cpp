@@ -135,12 +135,10 @@ void load_recorder_config(const std::string& path, RecorderOptions& options) {
     }
   }
   if (root.has("chunk_size_bytes")) {
-    const long bytes = root["chunk_size_bytes"].as_int();
-    if (bytes < 1024) root["chunk_size_bytes"].fail("must be >= 1024");
-    options.writer.chunk_size_bytes = static_cast<std::size_t>(bytes);
+    options.writer.chunk_size_bytes = static_cast<std::size_t>(root["chunk_size_bytes"].as_int_in(1024, 1L << 30));
   }
   if (root.has("chunk_duration_ms"))
-    options.writer.chunk_duration_ns = static_cast<std::uint64_t>(root["chunk_duration_ms"].as_positive() * 1e6);
+    options.writer.chunk_duration_ns = static_cast<std::uint64_t>(root["chunk_duration_ms"].as_positive_up_to(60000.0) * 1e6);
   if (root.has("topics")) {
     const config::Node topics = root["topics"];
     for (std::size_t i = 0; i < topics.size(); ++i) {

@@ -24,6 +24,6 @@ TEST(FrictionModel, NegativeCoefficientNamesTheKey) {
     controller::load_friction_model(dir.file("f.yaml"));
     FAIL();
   } catch (const config::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("viscous_n_m_s_rad: must be >= 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("viscous_n_m_s_rad[1]: must be in [0, 10], got -0.01"), std::string::npos) << e.what();
   }
 }

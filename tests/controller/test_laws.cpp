@@ -204,9 +204,9 @@ TEST(LawParamsFromModel, BadNewKeysNameTheKey) {
   // The servo is continuous: its former sample rate is no longer a key.
   expect_error("  kp_n_m_s_rad:", "  rate_hz: 10000.0\n  kp_n_m_s_rad:", "velocity_servo.rate_hz: unknown key");
   expect_error("ki_n_m_rad: [840.0, 170.0, 110.0]", "ki_n_m_rad: [840.0, -1.0, 110.0]",
-               "velocity_servo.ki_n_m_rad: must be >= 0");
+               "velocity_servo.ki_n_m_rad[1]: must be in [0, 1000000], got -1");
   expect_error("kp_n_m_s_rad: [84.0, 17.0, 11.0]", "kp_n_m_s_rad: [84.0, 0.0, 11.0]",
-               "velocity_servo.kp_n_m_s_rad: must be > 0");
+               "velocity_servo.kp_n_m_s_rad[1]: must be in [0.001, 10000], got 0");
   expect_error("  k_n_1_s:", "  k_n:", "controller_pivs_sr.k_n: unknown key");
   expect_error("  G_b_kg_s: 100.0", "  G_b_kg_s: -1.0", "controller_scvs.G_b_kg_s");
   expect_error("velocity_servo:", "velocity_servos:", "velocity_servos: unknown key");

@@ -84,7 +84,7 @@ TEST(DeviceConfig, EveryBadKeyIsNamedInOneLine) {
                "encoders: give exactly one of counts_per_rev and counts_per_rad");
   expect_error("zero_offset_counts: [1024, -2048, 512]", "zero_offset_counts: [1024, 2.5, 512]",
                "encoders.zero_offset_counts[1]: expected an integer");
-  expect_error("base_x_max_m: 0.008", "base_x_max_m: -0.008", "limits.base_x_max_m: must be > 0");
+  expect_error("base_x_max_m: 0.008", "base_x_max_m: -0.008", "limits.base_x_max_m: must be in (0, 0.05], got -0.008");
   expect_error("base_x_max_m: 0.008", "base_x_max_m: 0.012", "limits.base_x_max_m: 0.012 m is not inside the gauge's range");
   expect_error("base_x_max_m: 0.008", "base_x_max_m: 0.008\n  dq_rad_s: [6, -1, 6]", "limits.dq_rad_s: must be in (0, 100]");
   expect_error("base_x_max_m: 0.008", "base_x_max_m: 0.008\n  q_max_deg: [180, -160, 150]",
