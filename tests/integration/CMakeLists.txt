@@ -6,7 +6,7 @@ set(graph_programs trep_launch trep_controller trep_trajectory trep_plant_sim tr
 trep_add_test(test_scenario SOURCES test_scenario.cpp LIBS trep_test_support nlohmann_json::nlohmann_json LABEL integration)
 add_dependencies(test_scenario ${graph_programs})
 trep_add_test(test_bad_input SOURCES test_bad_input.cpp LIBS trep_test_support LABEL integration)
-add_dependencies(test_bad_input ${graph_programs} trep-log trep_hw_bridge)
+add_dependencies(test_bad_input ${graph_programs} trep-log trep_hw_bridge trep_robot_emulator)
 add_executable(test_realtime test_realtime.cpp)
 target_compile_definitions(test_realtime PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 target_link_libraries(test_realtime PRIVATE trep_test_support trep_model nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
