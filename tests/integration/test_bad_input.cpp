@@ -56,7 +56,7 @@ TEST(BadInput, NonFiniteModelNumberNamesTheKey) {
 
 TEST(BadInput, MissingAndMalformedModelKeys) {
   TempDir dir;
-  write_file(dir.file("missing.yaml"), model_with("  damping_n_s_m: 5.2\n", ""));
+  write_file(dir.file("missing.yaml"), model_with("  damping_n_s_m: 5.2", ""));
   expect_one_line_error(run_program({binary("controller/trep_controller"), "--model", dir.file("missing.yaml")}),
                         "base.damping_n_s_m: missing key");
   write_file(dir.file("short.yaml"), model_with("tau_nm: [5.0, 3.0, 3.0]", "tau_nm: [5.0, 3.0]"));
@@ -98,7 +98,7 @@ TEST(BadInput, DeployConfigErrors) {
                         "reliability: expected reliable or best_effort, got 'sometimes'");
   write_file(dir.file("timeout.yaml"), "start_timeout_s: -1\nruns: [{law: pivs}]\n");
   expect_one_line_error(run_program({binary("deploy/trep_launch"), "--config", dir.file("timeout.yaml")}),
-                        "start_timeout_s: must be > 0");
+                        "start_timeout_s: must be in (0, 600], got -1");
 }
 
 TEST(BadInput, BadTrajectoryPlanAndDomain) {
