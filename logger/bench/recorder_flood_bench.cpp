@@ -58,6 +58,7 @@ void fill(trep::ControllerDiagnostics& msg, std::uint64_t seq, std::uint64_t k) 
 
 // What one flooded topic sent and what the file holds of it.
 struct Stream {
+  explicit Stream(std::string name) : topic(std::move(name)) {}
   std::string topic;
   std::uint64_t sent = 0, warmup_sent = 0;
   std::set<std::uint64_t> recorded;
@@ -118,12 +119,12 @@ int run(double multiple, double duration_s, int domain, const std::string& compr
                               (dir / "logger.out").string(), (dir / "logger.err").string());
     trep::dds::Participant participant("trep_flood", dds);
     std::vector<StreamWriter> writers;
-    streams.push_back({trep::dds::kPlantStateTopic});
+    streams.emplace_back(trep::dds::kPlantStateTopic);
     writers.push_back(make_writer<trep::PlantState, trep::PlantStatePubSubType>(participant, trep::dds::kPlantStateTopic));
     if (mix) {
-      streams.push_back({trep::dds::kCommandTopic});
+      streams.emplace_back(trep::dds::kCommandTopic);
       writers.push_back(make_writer<trep::JointCommand, trep::JointCommandPubSubType>(participant, trep::dds::kCommandTopic));
-      streams.push_back({trep::dds::kDiagnosticsTopic});
+      streams.emplace_back(trep::dds::kDiagnosticsTopic);
       writers.push_back(make_writer<trep::ControllerDiagnostics, trep::ControllerDiagnosticsPubSubType>(
           participant, trep::dds::kDiagnosticsTopic));
     }

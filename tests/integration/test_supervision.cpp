@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 #include <trepPubSubTypes.h>
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <regex>
@@ -23,7 +26,7 @@ namespace {
 constexpr int kDomainKill = 100;
 constexpr int kDomainIntruder = 101;
 
-// Fast DDS's files in /dev/shm (segments carry no domain: this test runs alone).
+// Fast DDS's files in /dev/shm.
 std::set<std::string> fast_dds_shm_files() {
   std::set<std::string> names;
   for (const auto& entry : std::filesystem::directory_iterator("/dev/shm")) {
@@ -31,6 +34,34 @@ std::set<std::string> fast_dds_shm_files() {
     if (name.rfind("fastrtps_", 0) == 0 || name.rfind("sem.fastrtps_", 0) == 0) names.insert(name);
   }
   return names;
+}
+
+bool held_by_a_live_process(const std::string& lock_file) {
+  const int fd = open(("/dev/shm/" + lock_file).c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  const bool held = flock(fd, LOCK_EX | LOCK_NB) != 0;
+  if (!held) flock(fd, LOCK_UN);
+  close(fd);
+  return held;
+}
+
+// What appeared since `baseline` and is a leak: files of `domain`'s ports, and segments whose
+// owner is dead (a live process's segment, e.g. another program's on this machine, is none).
+std::set<std::string> leaked_since(const std::set<std::string>& baseline, int domain) {
+  std::set<std::string> leaked;
+  for (const std::string& name : fast_dds_shm_files()) {
+    if (baseline.count(name)) continue;
+    const auto port_at = name.find("fastrtps_port");
+    if (port_at != std::string::npos) {
+      const int port = std::atoi(name.c_str() + port_at + 13);
+      if (port >= 7400 + 250 * domain && port < 7650 + 250 * domain) leaked.insert(name);
+      continue;
+    }
+    const std::string segment = name.size() > 3 && name.compare(name.size() - 3, 3, "_el") == 0
+                                    ? name.substr(0, name.size() - 3) : name;
+    if (!held_by_a_live_process(segment + "_el")) leaked.insert(name);
+  }
+  return leaked;
 }
 
 std::uint64_t foreign_commands(const std::string& err) {
@@ -67,7 +98,8 @@ TEST(Supervision, AfterAKillNineTheGraphStopsWithinTwoSecondsAndLeavesNoSharedMe
     EXPECT_EQ(err.find("did not stop within"), std::string::npos) << "no process needed a SIGKILL\n" << err;
     EXPECT_TRUE(processes_on_domain(kDomainKill).empty()) << "processes left running";
   }
-  EXPECT_EQ(fast_dds_shm_files(), baseline) << "what the killed processes left in /dev/shm was removed";
+  EXPECT_EQ(leaked_since(baseline, kDomainKill), std::set<std::string>())
+      << "what the killed processes left in /dev/shm was removed";
 }
 
 // An intruder on the domain and in the graph's partition sends commands (huge torques, every seq,
