@@ -287,3 +287,13 @@ TEST(BadInput, CorpusEveryCaseIsOneLineAndExit2) {
   }
   EXPECT_TRUE(processes_on_domain(kDomain).empty());
 }
+
+// The trajectory alone, with no plant: its wait for the first state is bounded, and says so.
+TEST(BadInput, TrajectoryWaitForTheFirstStateIsBounded) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ProgramResult r = run_program({binary("trajectory/trep_trajectory"), "--domain", "94", "--start-timeout", "0.5"},
+                                      {{"TREP_DOMAIN", "94"}}, std::chrono::seconds(20));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("no plant state on trep/plant/state within 0.5 s (--start-timeout)"), std::string::npos) << r.err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+}

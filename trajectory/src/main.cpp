@@ -13,6 +13,9 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--radius", options.radius_m, "circle radius [m] (default: the model's)")
       ->check(trep::finite_in(trep::kMinRadiusM, trep::kMaxRadiusM, "m"));
+  app.add_option("--start-timeout", options.start_timeout_s,
+                 "wait at most this long for the first plant state [s] (default 600)")
+      ->check(trep::positive_up_to(trep::kMaxStartTimeoutS, "s"));
   app.add_flag("--start-from-model", options.start_from_model,
                "anchor the plan at the model's initial tip instead of the first plant state");
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_trajectory")) return *code;

@@ -82,8 +82,18 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
       });
   spdlog::info("waiting for the first plant state to anchor the plan at the tip");
   {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                                  std::chrono::duration<double>(options.start_timeout_s));
     std::unique_lock<std::mutex> lock(mutex);
-    while (!published && !Shutdown::requested()) anchored.wait_for(lock, std::chrono::milliseconds(50));
+    while (!published && !Shutdown::requested()) {
+      if (std::chrono::steady_clock::now() >= deadline) {
+        spdlog::error("no plant state on {} within {} s (--start-timeout): no plan was published",
+                      dds::kPlantStateTopic, options.start_timeout_s);
+        failed = true;
+        break;
+      }
+      anchored.wait_for(lock, std::chrono::milliseconds(50));
+    }
     if (failed) {
       exit_if_teardown_hangs(2);
       return 2;

@@ -15,6 +15,7 @@ struct TrajectoryNodeOptions {
   std::optional<double> radius_m;      // circle radius override (e.g. the near-singular variant)
   std::string radius_source = "scenario.circle.radius_m";  // the flag or key the radius came from, for errors
   bool start_from_model = false;       // start at the model's initial tip instead of the plant's
+  double start_timeout_s = 600;        // no first plant state within this: exit 2, naming the wait
 };
 
 int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptions& options,
