@@ -9,7 +9,7 @@ packages=(
   libsimbody-dev libeigen3-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libzstd-dev liblz4-dev zlib1g-dev
   libgtest-dev libgmock-dev
-  graphviz gnuplot-nox iproute2 procps rt-tests
+  graphviz gnuplot-nox iproute2 procps rt-tests tshark
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -20,6 +20,8 @@ command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 if ((${#missing[@]})); then
   echo "setup: installing ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
+  # tshark's package asks whether non-root users may capture: they may not (no setuid dumpcap).
+  echo "wireshark-common wireshark-common/install-setuid boolean false" | debconf-set-selections
   apt-get -o DPkg::Lock::Timeout=600 update -qq
   apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${missing[@]}"
 fi

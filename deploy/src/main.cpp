@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   trep::Shutdown::install();
   CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
-  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph;
+  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file;
   int domain = -1, rt_priority = -1;
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
                  "(overrides rt_priority, default 80; 0: normal scheduling)")
       ->check(trep::integer_in(0, 98));
   app.add_option("--domain", domain, "DDS domain id (overrides domain_id and $TREP_DOMAIN)")->check(trep::integer_in(0, 232));
+  app.add_option("--qos", qos_file, "Fast DDS QoS profiles of every process (overrides qos), e.g. deploy/qos_udp.xml")
+      ->check(CLI::ExistingFile);
   app.add_option("--graph", graph,
                  "graph id: the DDS partition trep.<graph> of every process, so launches sharing a domain never see "
                  "each other (overrides graph and $TREP_GRAPH; default: launch-<pid>)")
@@ -103,6 +105,7 @@ int main(int argc, char** argv) {
     } else if (std::getenv("TREP_DOMAIN") != nullptr) {
       config.domain_id = trep::dds::domain_from_env(config.domain_id);
     }
+    if (!qos_file.empty()) config.qos_file = std::filesystem::absolute(qos_file).string();
     if (!graph.empty()) {
       config.graph = graph;
     } else if (std::getenv("TREP_GRAPH") != nullptr && *std::getenv("TREP_GRAPH") != '\0') {

@@ -34,3 +34,5 @@ target_link_libraries(test_supervision PRIVATE trep_test_support trep_dds GTest:
 target_compile_definitions(test_supervision PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_supervision ${graph_programs})
 gtest_discover_tests(test_supervision PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+trep_add_test(test_wire SOURCES test_wire.cpp LIBS trep_test_support LABEL integration)
+add_dependencies(test_wire ${graph_programs})
