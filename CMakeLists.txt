@@ -12,6 +12,19 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2")
 add_compile_options(-Wall -Wextra)
 
+# Sanitized builds (scripts/sanitize.sh): e.g. -DTREP_SANITIZE=address,undefined or thread.
+# Every target of the tree is instrumented; the Debian libraries (Fast DDS, Simbody) are not.
+set(TREP_SANITIZE "" CACHE STRING "Sanitizers for every target (-fsanitize=...): address,undefined or thread; empty: none")
+if(TREP_SANITIZE)
+  set(trep_sanitize_flags -fsanitize=${TREP_SANITIZE} -fno-omit-frame-pointer)
+  if(TREP_SANITIZE MATCHES "undefined")
+    # A UB report fails the test instead of printing and carrying on.
+    list(APPEND trep_sanitize_flags -fno-sanitize-recover=undefined)
+  endif()
+  add_compile_options(${trep_sanitize_flags} -O1 -g)
+  add_link_options(${trep_sanitize_flags})
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})

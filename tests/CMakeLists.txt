@@ -1,4 +1,6 @@
 # Unit tests mirror the source layout; integration tests start real processes on real DDS.
+# trep_unit_tests builds every unit-test executable (and nothing else; scripts/sanitize.sh).
+add_custom_target(trep_unit_tests)
 function(trep_add_test name)
   cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -7,6 +9,9 @@ function(trep_add_test name)
                              TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
   if(NOT ARG_LABEL)
     set(ARG_LABEL unit)
+  endif()
+  if(ARG_LABEL STREQUAL "unit")
+    add_dependencies(trep_unit_tests ${name})
   endif()
   gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
