@@ -37,10 +37,10 @@ void Shutdown::install() {
 bool Shutdown::requested() { return g_requested.load(); }
 
 void Shutdown::request() {
-  {
-    std::lock_guard<std::mutex> lock(g_mutex);
-    g_requested = true;
-  }
+  // Notified under the lock: the signal thread is detached, and a waiter that saw the request may
+  // return from main and destroy g_changed; it cannot before this thread has let go of g_mutex.
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_requested = true;
   g_changed.notify_all();
 }
 
