@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <nlohmann/json.hpp>
+#include <cstdlib>
 #include <regex>
 #include <thread>
 
@@ -15,8 +16,12 @@ using nlohmann::json;
 
 namespace {
 
-// One domain per test so parallel tests never cross-talk.
-constexpr int kDomainDeterminism = 71;
+// One domain per test so parallel tests never cross-talk. TREP_SCENARIO_DOMAIN moves this one
+// (scripts/sanitize.sh: 110, so that a sanitized run and a normal ctest on one machine never meet).
+const int kDomainDeterminism = [] {
+  const char* text = std::getenv("TREP_SCENARIO_DOMAIN");
+  return text != nullptr && *text != '\0' ? std::atoi(text) : 71;
+}();
 
 }  // namespace
 
