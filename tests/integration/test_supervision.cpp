@@ -82,9 +82,11 @@ TEST(Supervision, AfterAKillNineTheGraphStopsWithinTwoSecondsAndLeavesNoSharedMe
   for (const auto& [executable, name] : victims) {
     SCOPED_TRACE(executable);
     BackgroundLaunch run(kDomainKill, {"--clock", "realtime", "--law", "pivs", "--no-plots"});
-    ASSERT_NE(wait_for_process(kDomainKill, "trep_plant_sim"), 0) << run.err();
+    // This launch's processes only (another test run on this domain must not be hit).
+    const std::string graph = "launch-" + std::to_string(run.launcher.pid());
+    ASSERT_NE(wait_for_process_with_env("TREP_GRAPH=" + graph, "trep_plant_sim"), 0) << run.err();
     std::this_thread::sleep_for(1500ms);  // mid-run: the plant's 4 s run started at once
-    const pid_t victim = wait_for_process(kDomainKill, executable);
+    const pid_t victim = wait_for_process_with_env("TREP_GRAPH=" + graph, executable);
     ASSERT_NE(victim, 0) << run.err();
     kill(victim, SIGKILL);
     const auto t_kill = std::chrono::steady_clock::now();
@@ -96,7 +98,8 @@ TEST(Supervision, AfterAKillNineTheGraphStopsWithinTwoSecondsAndLeavesNoSharedMe
     EXPECT_NE(err.find("process '" + name + "' ended unexpectedly (killed by signal 9"), std::string::npos) << err;
     EXPECT_LT(stop_s, 2.0) << "the graph is down within 2 s of the kill\n" << err;
     EXPECT_EQ(err.find("did not stop within"), std::string::npos) << "no process needed a SIGKILL\n" << err;
-    EXPECT_TRUE(processes_on_domain(kDomainKill).empty()) << "processes left running";
+    for (const pid_t left : processes_of_graph(graph))
+      ADD_FAILURE() << "left running: " << left << " " << read_file("/proc/" + std::to_string(left) + "/cmdline");
   }
   EXPECT_EQ(leaked_since(baseline, kDomainKill), std::set<std::string>())
       << "what the killed processes left in /dev/shm was removed";

@@ -50,8 +50,12 @@ std::vector<std::string> launcher_argv(const std::string& out_dir, int domain,
 }
 
 pid_t wait_for_process(int domain, const std::string& name) {
+  return wait_for_process_with_env("TREP_DOMAIN=" + std::to_string(domain), name);
+}
+
+pid_t wait_for_process_with_env(const std::string& needle, const std::string& name) {
   for (int i = 0; i < 800; ++i) {
-    for (pid_t p : processes_on_domain(domain)) {
+    for (pid_t p : processes_with_env(needle)) {
       std::string comm = read_file("/proc/" + std::to_string(p) + "/comm");
       while (!comm.empty() && comm.back() == '\n') comm.pop_back();
       if (comm == name) return p;
@@ -103,8 +107,11 @@ double Csv::number(std::size_t row, const std::string& column) const {
   throw std::out_of_range("no column " + column);
 }
 
-std::vector<pid_t> processes_on_domain(int domain) {
-  const std::string needle = "TREP_DOMAIN=" + std::to_string(domain);
+std::vector<pid_t> processes_on_domain(int domain) { return processes_with_env("TREP_DOMAIN=" + std::to_string(domain)); }
+
+std::vector<pid_t> processes_of_graph(const std::string& graph) { return processes_with_env("TREP_GRAPH=" + graph); }
+
+std::vector<pid_t> processes_with_env(const std::string& needle) {
   std::vector<pid_t> found;
   DIR* proc = opendir("/proc");
   if (proc == nullptr) return found;

@@ -36,6 +36,8 @@ std::vector<std::string> launcher_argv(const std::string& out_dir, int domain,
 
 // The first process on `domain` named `name` (its comm), waiting up to 20 s; 0 if none appeared.
 pid_t wait_for_process(int domain, const std::string& name);
+// The same among processes with `needle` (NAME=value) in their environment.
+pid_t wait_for_process_with_env(const std::string& needle, const std::string& name);
 
 // One run of the launcher with the repo's scenario config on `domain`, into a temp folder.
 struct ScenarioRun {
@@ -64,6 +66,10 @@ Csv parse_csv(const std::string& text);
 
 // Processes (other than this one) whose environment holds TREP_DOMAIN=<domain>.
 std::vector<pid_t> processes_on_domain(int domain);
+// Processes of one launch: the launcher gives its children TREP_GRAPH=<graph id> (launch-<pid>).
+std::vector<pid_t> processes_of_graph(const std::string& graph);
+// Processes (other than this one) with `needle` (NAME=value) in their environment.
+std::vector<pid_t> processes_with_env(const std::string& needle);
 
 // After a process was killed: clears zombie segments (`fastdds shm clean`) and the domain's ports.
 void clean_shm_of_domain(int domain);
