@@ -13,14 +13,14 @@ add_executable(trep_mcap_bench bench/mcap_writer_bench.cpp)
 target_link_libraries(trep_mcap_bench PRIVATE trep_mcap trep_config)
 
 # The recorder process (DDS -> MCAP) and trep-log (info, export, metrics, plot, recover).
-add_library(trep_log_lib STATIC src/decode.cpp src/log_tools.cpp)
+add_library(trep_log_lib STATIC src/log_tools.cpp)
 target_include_directories(trep_log_lib PUBLIC include)
-target_link_libraries(trep_log_lib PUBLIC trep_mcap trep_deploy_lib trep_controller_lib trep_trajectory_msg trep_model trep_idl
+target_link_libraries(trep_log_lib PUBLIC trep_mcap trep_inspect trep_deploy_lib trep_controller_lib trep_trajectory_msg trep_model trep_idl
                       trep_idl_text trep_config fastrtps fastcdr)
 
-add_executable(trep_logger src/main.cpp src/recorder.cpp src/raw_type.cpp)
+add_executable(trep_logger src/main.cpp src/recorder.cpp)
 target_include_directories(trep_logger PRIVATE include)
-target_link_libraries(trep_logger PRIVATE trep_mcap trep_dds trep_idl_text)
+target_link_libraries(trep_logger PRIVATE trep_mcap trep_dds trep_inspect trep_idl_text)
 
 add_executable(trep-log src/trep_log_main.cpp)
 target_link_libraries(trep-log PRIVATE trep_log_lib CLI11::CLI11)

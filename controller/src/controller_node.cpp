@@ -24,12 +24,12 @@ struct ControllerNode::Impl {
         options(o),
         base_estimator(o.base_estimator),
         participant(dds::kControllerParticipant, d),
-        command_writer(participant, dds::kCommandTopic, dds::kStreamWriterProfile),
-        diagnostics_writer(participant, dds::kDiagnosticsTopic, dds::kStreamWriterProfile),
-        estimate_writer(participant, dds::kBaseEstimateTopic, dds::kStreamWriterProfile),
-        plan_reader(participant, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
+        command_writer(participant, topics::kCommand.name, topics::kCommand.writer_profile),
+        diagnostics_writer(participant, topics::kDiagnostics.name, topics::kDiagnostics.writer_profile),
+        estimate_writer(participant, topics::kBaseEstimate.name, topics::kBaseEstimate.writer_profile),
+        plan_reader(participant, topics::kTrajectory.name, topics::kTrajectory.reader_profile,
                     [this](const TrajectoryPlan& msg, const auto&) { on_plan(msg); }),
-        state_reader(participant, dds::kPlantStateTopic, dds::kStreamReaderProfile,
+        state_reader(participant, topics::kPlantState.name, topics::kPlantState.reader_profile,
                      [this](const PlantState& msg, const auto&) { on_state(msg); }) {
     diagnostics.law(law_name(options.law));
     diagnostics.b_b(law_b_b(options.law, options.params));

@@ -50,9 +50,9 @@ class Monitor {
   Monitor(const dds::DdsOptions& options, double period_s)
       : period_s_(period_s),
         participant_("trep_launch_monitor", options),
-        diagnostics_(participant_, dds::kDiagnosticsTopic, dds::kStreamReaderProfile,
+        diagnostics_(participant_, topics::kDiagnostics.name, topics::kDiagnostics.reader_profile,
                      [this](const ControllerDiagnostics& m, const auto&) { store(m); }),
-        plans_(participant_, dds::kTrajectoryTopic, dds::kLatchedReaderProfile,
+        plans_(participant_, topics::kTrajectory.name, topics::kTrajectory.reader_profile,
                [this](const TrajectoryPlan& p, const auto&) { store(p); }) {}
 
   bool graph_matched() const { return diagnostics_.matched() >= 1 && plans_.matched() >= 1; }

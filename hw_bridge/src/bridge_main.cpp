@@ -109,9 +109,9 @@ int main(int argc, char** argv) {
     trep::plant::enter_realtime_scheduling(options);
     trep::dds::Participant participant("trep_hw_bridge", common.dds());
     trep::dds::Writer<trep::BridgeStatus, trep::BridgeStatusPubSubType> status_writer(
-        participant, trep::dds::kBridgeStatusTopic, trep::dds::kLatchedWriterProfile);
+        participant, trep::topics::kBridgeStatus.name, trep::topics::kBridgeStatus.writer_profile);
     trep::dds::Reader<trep::EStop, trep::EStopPubSubType> estop_reader(
-        participant, trep::dds::kBridgeEstopTopic, trep::dds::kLatchedReaderProfile,
+        participant, trep::topics::kBridgeEstop.name, trep::topics::kBridgeEstop.reader_profile,
         [&](const trep::EStop& m, const auto&) {
           if (m.stop()) {
             backend.estop(m.source());

@@ -17,10 +17,14 @@
 #include "trep/components/temp_dir.hpp"
 #include "trep/controller/friction_model.hpp"
 #include "trep/idl/idl_text.hpp"
-#include "trep/logger/decode.hpp"
+#include "trep/inspect/decode.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
 namespace trep::logger {
+
+using inspect::DynamicDecoder;
+using inspect::Field;
+
 namespace {
 
 template <class PubSub, class Msg>

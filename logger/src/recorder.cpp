@@ -21,13 +21,16 @@
 #include "trep/components/config.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/idl/idl_text.hpp"
-#include "trep/logger/raw_type.hpp"
+#include "trep/components/topics.hpp"
+#include "trep/inspect/raw_type.hpp"
 #include "trepTypeObject.h"
 
 namespace trep::logger {
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
+using inspect::RawPubSubType;
+using inspect::RawSample;
 
 std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<std::uint64_t>(t.seconds()) * 1'000'000'000ull + t.nanosec();
@@ -106,13 +109,9 @@ class TopicRecorder : public fdds::DataReaderListener {
 }  // namespace
 
 std::vector<TopicSpec> default_topics() {
-  return {{dds::kPlantStateTopic, "trep::PlantState", dds::kStreamReaderProfile},
-          {dds::kCommandTopic, "trep::JointCommand", dds::kStreamReaderProfile},
-          {dds::kDiagnosticsTopic, "trep::ControllerDiagnostics", dds::kStreamReaderProfile},
-          {dds::kTrajectoryTopic, "trep::TrajectoryPlan", dds::kLatchedReaderProfile},
-          {dds::kBaseEstimateTopic, "trep::BaseEstimate", dds::kStreamReaderProfile},
-          {dds::kBridgeStatusTopic, "trep::BridgeStatus", dds::kLatchedReaderProfile},
-          {dds::kBridgeEstopTopic, "trep::EStop", dds::kLatchedReaderProfile}};
+  std::vector<TopicSpec> specs;
+  for (const topics::Topic* t : topics::all()) specs.push_back({t->name, t->type_name, t->reader_profile});
+  return specs;
 }
 
 void validate_topics(const std::vector<TopicSpec>& topics) {

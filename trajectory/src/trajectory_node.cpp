@@ -41,8 +41,8 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   }
 
   dds::Participant participant("trep_trajectory", dds_options);
-  dds::Writer<TrajectoryPlan, TrajectoryPlanPubSubType> writer(participant, dds::kTrajectoryTopic,
-                                                               dds::kLatchedWriterProfile);
+  dds::Writer<TrajectoryPlan, TrajectoryPlanPubSubType> writer(participant, topics::kTrajectory.name,
+                                                               topics::kTrajectory.writer_profile);
   std::mutex mutex;
   bool published = false;
   auto publish = [&](const model::Vec2& start, double t_origin_s) {
@@ -64,7 +64,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   std::condition_variable anchored;
   bool failed = false;
   auto state_reader = std::make_unique<dds::Reader<PlantState, PlantStatePubSubType>>(
-      participant, dds::kPlantStateTopic, dds::kStreamReaderProfile, [&](const PlantState& msg, const auto&) {
+      participant, topics::kPlantState.name, topics::kPlantState.reader_profile, [&](const PlantState& msg, const auto&) {
         {
           std::lock_guard<std::mutex> lock(mutex);
           if (published || failed) return;

@@ -114,7 +114,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
   if (backend.configure() != Status::Ok) throw std::runtime_error("cannot configure the plant: " + backend.last_error());
   const bool lockstep = options.driver.clock == ClockMode::Lockstep;
 
-  StateWriter state_writer(participant, dds::kPlantStateTopic, dds::kStreamWriterProfile);
+  StateWriter state_writer(participant, topics::kPlantState.name, topics::kPlantState.writer_profile);
   DdsStateSink sink(state_writer, options.source);
   PeriodicDriver driver(backend, params, options.driver, sink);
   Mailbox mailbox;
@@ -130,7 +130,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     return controller_writer && *controller_writer == writer;
   };
   dds::Reader<JointCommand, JointCommandPubSubType> command_reader(
-      participant, dds::kCommandTopic, dds::kStreamReaderProfile, [&](const JointCommand& msg, const auto& info) {
+      participant, topics::kCommand.name, topics::kCommand.reader_profile, [&](const JointCommand& msg, const auto& info) {
         if (!from_controller(info.publication_handle)) {
           if (foreign_commands++ == 0)
             spdlog::warn("a command from a writer other than the graph's controller was ignored (counted from here on)");
@@ -144,7 +144,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
       });
   std::atomic<bool> have_plan{false};
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plan_reader(
-      participant, dds::kTrajectoryTopic, dds::kLatchedReaderProfile, [&](const TrajectoryPlan& msg, const auto&) {
+      participant, topics::kTrajectory.name, topics::kTrajectory.reader_profile, [&](const TrajectoryPlan& msg, const auto&) {
         if (options.driver.duration_s > 0 || have_plan.exchange(true)) return;  // the first plan sets the end
         try {
           const double end_s = convert::plan_end_stamp_s(msg);

@@ -22,23 +22,9 @@
 #include <optional>
 #include <string>
 
+#include "trep/components/topics.hpp"  // topic names and QoS profile names
+
 namespace trep::dds {
-
-// Topic names of shared/docs/interfaces.md.
-inline constexpr const char* kPlantStateTopic = "trep/plant/state";
-inline constexpr const char* kCommandTopic = "trep/controller/command";
-inline constexpr const char* kDiagnosticsTopic = "trep/controller/diagnostics";
-inline constexpr const char* kTrajectoryTopic = "trep/trajectory";
-inline constexpr const char* kBaseEstimateTopic = "trep/controller/base_estimate";
-inline constexpr const char* kBridgeStatusTopic = "trep/bridge/status";
-inline constexpr const char* kBridgeEstopTopic = "trep/bridge/estop";
-
-// QoS profile names in deploy/qos.xml.
-inline constexpr const char* kStreamWriterProfile = "stream_writer";
-inline constexpr const char* kStreamReaderProfile = "stream_reader";
-inline constexpr const char* kStreamBestEffortReaderProfile = "stream_reader_best_effort";
-inline constexpr const char* kLatchedWriterProfile = "latched_writer";
-inline constexpr const char* kLatchedReaderProfile = "latched_reader";
 
 struct DdsOptions {
   int domain_id = 0;

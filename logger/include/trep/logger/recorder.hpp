@@ -31,7 +31,7 @@ struct RecorderOptions {
   bool best_effort = false;
 };
 
-// The four topics of shared/docs/interfaces.md and trep/controller/base_estimate.
+// Every topic of the catalog (trep/components/topics.hpp), read with its reader profile.
 std::vector<TopicSpec> default_topics();
 
 // Logger YAML: {compression, chunk_size_bytes, chunk_duration_ms, reliability: reliable | best_effort,

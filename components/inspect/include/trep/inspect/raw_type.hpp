@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace trep::logger {
+namespace trep::inspect {
 
 struct RawSample {
   std::vector<std::uint8_t> bytes;
@@ -16,7 +16,8 @@ struct RawSample {
 
 class RawPubSubType : public eprosima::fastdds::dds::TopicDataType {
  public:
-  explicit RawPubSubType(const std::string& type_name);
+  // `keyed`: the topic kind of the writers to match (a keyed writer matches keyed readers only).
+  explicit RawPubSubType(const std::string& type_name, bool keyed = false);
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override;
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override;
   std::function<std::uint32_t()> getSerializedSizeProvider(void* data) override;
@@ -28,4 +29,4 @@ class RawPubSubType : public eprosima::fastdds::dds::TopicDataType {
   bool is_plain() const override { return false; }
 };
 
-}  // namespace trep::logger
+}  // namespace trep::inspect

@@ -1,17 +1,18 @@
-#include "trep/logger/raw_type.hpp"
+#include "trep/inspect/raw_type.hpp"
 
 #include <cstring>
 
-namespace trep::logger {
+namespace trep::inspect {
 
 using eprosima::fastrtps::rtps::InstanceHandle_t;
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
-RawPubSubType::RawPubSubType(const std::string& type_name) {
+RawPubSubType::RawPubSubType(const std::string& type_name, bool keyed) {
   setName(type_name.c_str());
   // Initial payload size; larger samples are reallocated on receive.
   m_typeSize = 4096;
-  m_isGetKeyDefined = false;
+  // The key of a raw sample is unknown: keyed writers send it as the inline key hash.
+  m_isGetKeyDefined = keyed;
   auto_fill_type_object(false);
   auto_fill_type_information(false);
 }
@@ -41,4 +42,4 @@ void RawPubSubType::deleteData(void* data) { delete static_cast<RawSample*>(data
 
 bool RawPubSubType::getKey(void*, InstanceHandle_t*, bool) { return false; }
 
-}  // namespace trep::logger
+}  // namespace trep::inspect

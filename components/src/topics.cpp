@@ -1,0 +1,37 @@
+#include "trep/components/topics.hpp"
+
+#include <trepPubSubTypes.h>
+
+namespace trep::topics {
+
+namespace detail {
+eprosima::fastdds::dds::TopicDataType* make_plant_state() { return new PlantStatePubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_joint_command() { return new JointCommandPubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_controller_diagnostics() { return new ControllerDiagnosticsPubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_trajectory_plan() { return new TrajectoryPlanPubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_base_estimate() { return new BaseEstimatePubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_bridge_status() { return new BridgeStatusPubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_estop() { return new EStopPubSubType(); }
+}  // namespace detail
+
+const std::vector<const Topic*>& all() {
+  static const std::vector<const Topic*> topics = {&kPlantState,   &kCommand,       &kDiagnostics, &kTrajectory,
+                                                   &kBaseEstimate, &kBridgeStatus, &kBridgeEstop};
+  return topics;
+}
+
+const Topic* find(const std::string& name) {
+  for (const Topic* t : all())
+    if (name == t->name) return t;
+  return nullptr;
+}
+
+const Topic* find_by_type(const std::string& type_name) {
+  for (const Topic* t : all())
+    if (type_name == t->type_name) return t;
+  return nullptr;
+}
+
+const char* role_name(Role role) { return role == Role::Stream ? "stream" : "latched"; }
+
+}  // namespace trep::topics

@@ -1,0 +1,97 @@
+// The topic catalog against the compiled types and the QoS file, and the DynamicTypes codec of
+// trep_inspect against the generated type support (encode from YAML, decode, describe).
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastrtps/types/DynamicType.h>
+#include <gtest/gtest.h>
+#include <trepPubSubTypes.h>
+
+#include <memory>
+#include <set>
+#include <string>
+
+#include "trep/components/topics.hpp"
+#include "trep/inspect/decode.hpp"
+
+using namespace trep;
+
+TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
+  std::set<std::string> names;
+  ASSERT_EQ(topics::all().size(), 7u);
+  for (const topics::Topic* t : topics::all()) {
+    EXPECT_TRUE(names.insert(t->name).second) << t->name;
+    EXPECT_EQ(std::string(t->name).rfind("trep/", 0), 0u) << t->name;
+    std::unique_ptr<eprosima::fastdds::dds::TopicDataType> support(t->make_type_support());
+    EXPECT_EQ(support->getName(), std::string(t->type_name)) << t->name;
+    EXPECT_TRUE(inspect::compiled_type(t->type_name)) << t->type_name;
+    const bool stream = t->role == topics::Role::Stream;
+    EXPECT_EQ(std::string(t->writer_profile), stream ? dds::kStreamWriterProfile : dds::kLatchedWriterProfile) << t->name;
+    EXPECT_EQ(std::string(t->reader_profile), stream ? dds::kStreamReaderProfile : dds::kLatchedReaderProfile) << t->name;
+    EXPECT_EQ(topics::find(t->name), t);
+  }
+  EXPECT_EQ(topics::find("trep/nothing"), nullptr);
+  EXPECT_EQ(topics::find_by_type("trep::EStop"), &topics::kBridgeEstop);
+  EXPECT_TRUE(topics::kCommand.moves_robot);
+  EXPECT_TRUE(topics::kPlantState.moves_robot);
+  EXPECT_FALSE(topics::kBridgeEstop.moves_robot);
+  EXPECT_STREQ(dds::kPlantStateTopic, "trep/plant/state");  // the older names stay
+}
+
+TEST(Inspect, YamlEncodesWhatTheGeneratedTypeDecodesAndBack) {
+  const auto type = inspect::compiled_type("trep::JointCommand");
+  ASSERT_TRUE(type);
+  const auto bytes = inspect::encode_yaml(type, "{seq: 42, mode: COMMAND_VELOCITY, dq_ref: [0.5, -1, 1e-300]}");
+  ASSERT_GE(bytes.size(), 4u);
+  EXPECT_EQ(bytes[1], 0x01) << "CDR little-endian";
+  JointCommandPubSubType support;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::copy(bytes.begin(), bytes.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  JointCommand command;
+  ASSERT_TRUE(support.deserialize(&payload, &command));
+  EXPECT_EQ(command.seq(), 42u);
+  EXPECT_EQ(command.mode(), COMMAND_VELOCITY);
+  EXPECT_EQ(command.dq_ref()[2], 1e-300);
+  EXPECT_EQ(command.tau()[0], 0.0);
+
+  const inspect::DynamicDecoder decoder("trep::JointCommand");
+  std::vector<inspect::Field> fields;
+  decoder.decode(bytes.data(), bytes.size(), fields);
+  ASSERT_EQ(fields.size(), 9u);
+  EXPECT_EQ(fields[0].name, "seq");
+  EXPECT_EQ(fields[2].text, "COMMAND_VELOCITY");
+  EXPECT_EQ(fields[8].name, "dq_ref[2]");
+  EXPECT_EQ(fields[8].text, "1e-300");
+  EXPECT_EQ(decoder.decode_json(bytes.data(), bytes.size()),
+            R"({"seq":42,"stamp_s":0.0,"mode":"COMMAND_VELOCITY","tau":[0.0,0.0,0.0],"dq_ref":[0.5,-1.0,1e-300]})");
+}
+
+TEST(Inspect, BadFieldValuesNameTheMember) {
+  const auto plan = inspect::compiled_type("trep::TrajectoryPlan");
+  auto error = [&](const std::string& yaml) {
+    try {
+      inspect::encode_yaml(plan, yaml);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("{segments: [{kind: SEGMENT_LINE, start: [1, 2, 3]}]}"), "segments[0].start: expected 2 values, got 3");
+  EXPECT_EQ(error("{plan_id: -1}"), "plan_id: expected an unsigned integer, got '-1'");
+  EXPECT_EQ(error("{plan_id: 1.5}"), "plan_id: expected an unsigned integer, got '1.5'");
+  EXPECT_EQ(error("{t_origin_s: fast}"), "t_origin_s: expected a number, got 'fast'");
+  EXPECT_EQ(error("[1, 2]"), "sample: expected a mapping of trep::TrajectoryPlan's members");
+  EXPECT_EQ(error("{name: x").rfind("invalid YAML/JSON", 0), 0u);
+  // A nested sequence of structures encodes and decodes.
+  const auto bytes = inspect::encode_yaml(plan, "{name: p, segments: [{kind: SEGMENT_ARC, radius_m: 0.07}, {}]}");
+  std::vector<inspect::Field> fields;
+  inspect::DynamicDecoder(plan).decode(bytes.data(), bytes.size(), fields);
+  bool arc = false, radius = false;
+  for (const auto& f : fields) {
+    arc |= f.name == "segments[0].kind" && f.text == "SEGMENT_ARC";
+    radius |= f.name == "segments[0].radius_m" && f.text == "0.070000000000000007";
+  }
+  EXPECT_TRUE(arc && radius);
+  const std::string described = inspect::describe_type(plan);
+  EXPECT_NE(described.find("  segments: sequence<struct "), std::string::npos) << described;
+  EXPECT_NE(described.find("{SEGMENT_HOLD, SEGMENT_LINE, SEGMENT_ARC}"), std::string::npos) << described;
+}
