@@ -44,6 +44,7 @@ add_subdirectory(plant_sim)
 add_subdirectory(hw_bridge)
 add_subdirectory(logger)
 add_subdirectory(deploy)
+add_subdirectory(tools)
 add_subdirectory(bench)
 add_subdirectory(tests)
 

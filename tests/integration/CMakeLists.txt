@@ -6,7 +6,7 @@ set(graph_programs trep_launch trep_controller trep_trajectory trep_plant_sim tr
 trep_add_test(test_scenario SOURCES test_scenario.cpp LIBS trep_test_support nlohmann_json::nlohmann_json LABEL integration)
 add_dependencies(test_scenario ${graph_programs})
 trep_add_test(test_bad_input SOURCES test_bad_input.cpp LIBS trep_test_support LABEL integration)
-add_dependencies(test_bad_input ${graph_programs} trep-log trep_hw_bridge trep_robot_emulator)
+add_dependencies(test_bad_input ${graph_programs} trep-log trep-topic trep_hw_bridge trep_robot_emulator)
 add_executable(test_realtime test_realtime.cpp)
 target_compile_definitions(test_realtime PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 target_link_libraries(test_realtime PRIVATE trep_test_support trep_model nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
@@ -34,3 +34,9 @@ target_link_libraries(test_supervision PRIVATE trep_test_support trep_dds GTest:
 target_compile_definitions(test_supervision PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_supervision ${graph_programs})
 gtest_discover_tests(test_supervision PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# trep-topic against real processes. Runs alone: it measures a real-time graph's 1 kHz rate.
+add_executable(test_topic test_topic.cpp)
+target_link_libraries(test_topic PRIVATE trep_test_support trep_dds nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_topic PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_topic ${graph_programs} trep-log trep-topic)
+gtest_discover_tests(test_topic PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

@@ -33,7 +33,7 @@ void expect_one_line_error(const ProgramResult& r, const std::string& needle) {
 
 const std::vector<std::string> kPrograms = {"controller/trep_controller", "trajectory/trep_trajectory", "hw_bridge/trep_hw_bridge", "hw_bridge/trep_robot_emulator",
                                             "plant_sim/trep_plant_sim", "deploy/trep_launch",
-                                            "logger/trep_logger", "logger/trep-log"};
+                                            "logger/trep_logger", "logger/trep-log", "tools/trep_topic/trep-topic"};
 
 }  // namespace
 

@@ -1,0 +1,2 @@
+# Floor 6: command-line tools over everything below.
+add_subdirectory(trep_topic)
