@@ -436,7 +436,7 @@ int run_hz(const Options& o, const std::string& topic, long window_size, long re
   long printed = 0;
   auto next_report = std::chrono::steady_clock::now() + std::chrono::seconds(1);
   while (reports <= 0 || printed < reports) {
-    const auto sample = reader.next(total == 0 ? o.timeout() : o.timeout());
+    const auto sample = reader.next(o.timeout());  // the first, and any gap: bounded
     if (!sample) {
       if (total == 0 && !Shutdown::requested()) throw NothingFound(no_sample_message(topic, o, reader, writers.size()));
       if (!Shutdown::requested() && !reader.writers_gone())
