@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -21,6 +23,14 @@ void fill_plant_state(const model::RobotState& state, PlantState& msg) {
   msg.base_dx_m_s(state.base_dx_m_s);
   msg.q(to_array(state.q));
   msg.dq(to_array(state.dq));
+}
+
+bool all_finite(const PlantState& msg) {
+  auto finite = [](const auto& values) {
+    return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+  };
+  const std::array<double, 4> scalars = {msg.stamp_s(), msg.base_x_m(), msg.base_dx_m_s(), msg.base_ddx_m_s2()};
+  return finite(scalars) && finite(msg.q()) && finite(msg.dq()) && finite(msg.ddq()) && finite(msg.tau_applied());
 }
 
 double plan_end_stamp_s(const TrajectoryPlan& plan) {

@@ -13,6 +13,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 
@@ -36,6 +39,33 @@ void report_listener_exception(const std::string& topic, const char* what) {
 }
 
 std::uint64_t listener_exceptions() { return listener_exception_count.load(); }
+
+namespace {
+std::mutex decode_failures_mutex;
+std::map<std::string, std::unique_ptr<DecodeFailures>>& decode_failures_by_topic() {
+  static auto* by_topic = new std::map<std::string, std::unique_ptr<DecodeFailures>>();  // outlives every reader
+  return *by_topic;
+}
+}  // namespace
+
+DecodeFailures& DecodeFailures::of(const std::string& topic) {
+  std::lock_guard<std::mutex> lock(decode_failures_mutex);
+  auto& slot = decode_failures_by_topic()[topic];
+  if (!slot) slot.reset(new DecodeFailures(topic));
+  return *slot;
+}
+
+void DecodeFailures::add() {
+  if (count_++ == 0) spdlog::warn("{}: a sample did not decode: dropped (counted from here on)", topic_);
+}
+
+std::string undecodable_note() {
+  std::lock_guard<std::mutex> lock(decode_failures_mutex);
+  std::string note;
+  for (const auto& [topic, failures] : decode_failures_by_topic())
+    if (failures->count() > 0) note += fmt::format("; {} samples of {} did not decode", failures->count(), topic);
+  return note;
+}
 
 int domain_from_env(int fallback) {
   const char* text = std::getenv("TREP_DOMAIN");

@@ -63,6 +63,12 @@ struct ControllerNode::Impl {
   void on_state(const PlantState& msg) {
     std::lock_guard<std::mutex> lock(mutex);
     if (rejected_plans > 0) return;
+    if (!convert::all_finite(msg)) {
+      // No answer: the plant's watchdog (or its command timeout) stops the robot if no valid state follows.
+      if (rejected_states++ == 0)
+        spdlog::warn("{}: a state with a non-finite value was not answered (counted from here on)", dds::kPlantStateTopic);
+      return;
+    }
     if (!plan || !ready) {
       // Answered as soon as the plan and the readers are there: in lockstep the plant waits for it;
       // in real time the plant may already tick, and every state still gets its answer (late).
@@ -151,6 +157,7 @@ struct ControllerNode::Impl {
   trep::BaseEstimate estimate;
   std::uint64_t guard_count = 0;
   std::uint64_t rejected_plans = 0;
+  std::uint64_t rejected_states = 0;  // non-finite, never answered
   std::uint64_t answered = 0;
   // Declaration order = construction order: writers exist before readers can call back.
   dds::Participant participant;
@@ -206,7 +213,8 @@ int ControllerNode::run() {
                e.stiffness_n_m, e.damping_n_s_m, e.natural_frequency_hz, e.damping_ratio, e.samples,
                e.valid ? "" : ", not yet valid");
   std::lock_guard<std::mutex> lock(impl.mutex);
-  spdlog::info("stopping: answered {} states, {} guard activations", impl.answered, impl.guard_count);
+  spdlog::info("stopping: answered {} states, {} guard activations, {} non-finite states rejected{}", impl.answered,
+               impl.guard_count, impl.rejected_states, dds::undecodable_note());
   const int code = impl.rejected_plans > 0 ? 2 : 0;
   exit_if_teardown_hangs(code);
   return code;

@@ -104,7 +104,15 @@ void DynamicDecoder::decode(const std::uint8_t* data, std::size_t size, std::vec
     ok = false;  // Fast CDR throws NotEnoughMemoryException on a short payload
   }
   if (!ok) throw std::runtime_error(fmt::format("payload of {} bytes does not decode as {}", size, impl_->type->get_name()));
-  walk(sample.get(), impl_->type, "", out);
+  try {
+    walk(sample.get(), impl_->type, "", out);
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (...) {
+    // DynamicData's getters throw a bare ReturnCode_t for a value the type does not define (an enum's).
+    throw std::runtime_error(
+        fmt::format("payload of {} bytes does not decode as {}: a value outside the type", size, impl_->type->get_name()));
+  }
 }
 
 }  // namespace trep::logger

@@ -84,7 +84,11 @@ RunLog load_run(const std::string& path) {
       TrajectoryPlan msg;
       ok = decode_typed<TrajectoryPlanPubSubType>(m, msg);
       if (ok) {
-        run.plan = trajectory::from_message(msg);
+        try {
+          run.plan = trajectory::from_message(msg);
+        } catch (const std::invalid_argument& e) {
+          throw std::runtime_error(fmt::format("{}: the recorded plan is unusable: {}", path, e.what()));
+        }
         ++plans;
       }
     }

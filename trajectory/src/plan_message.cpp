@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
+#include <optional>
 #include <stdexcept>
 
 namespace trep::trajectory {
@@ -16,12 +18,14 @@ trep::SegmentKind to_kind(SegmentKind k) {
   }
 }
 
-SegmentKind from_kind(trep::SegmentKind k) {
+// Empty for a value the IDL does not define (a wire value out of the enum's range).
+std::optional<SegmentKind> from_kind(trep::SegmentKind k) {
   switch (k) {
+    case trep::SEGMENT_HOLD: return SegmentKind::Hold;
     case trep::SEGMENT_LINE: return SegmentKind::Line;
     case trep::SEGMENT_ARC: return SegmentKind::Arc;
-    default: return SegmentKind::Hold;
   }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -53,10 +57,16 @@ Plan from_message(const TrajectoryPlan& msg) {
   plan.t_origin_s = msg.t_origin_s();
   if (!std::isfinite(plan.t_origin_s))
     throw std::invalid_argument(fmt::format("trajectory plan '{}': non-finite time origin", plan.name));
+  // An empty plan would steer the tip to the origin, on joint 1: nothing to follow.
+  if (msg.segments().empty()) throw std::invalid_argument(fmt::format("trajectory plan '{}' has no segments", plan.name));
   double expected_start = msg.segments().empty() ? 0.0 : msg.segments().front().t_start_s();
   for (const TrajectorySegment& m : msg.segments()) {
+    const std::optional<SegmentKind> kind = from_kind(m.kind());
+    if (!kind)
+      throw std::invalid_argument(fmt::format("trajectory plan '{}': segment {} has an unknown kind ({})", plan.name,
+                                              plan.segments.size(), static_cast<std::uint32_t>(m.kind())));
     Segment s;
-    s.kind = from_kind(m.kind());
+    s.kind = *kind;
     s.t_start_s = m.t_start_s();
     s.duration_s = m.duration_s();
     s.start = {m.start()[0], m.start()[1]};

@@ -63,11 +63,18 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   }
   std::condition_variable anchored;
   bool failed = false;
+  std::uint64_t rejected_states = 0;  // non-finite: no plan is anchored at them
   auto state_reader = std::make_unique<dds::Reader<PlantState, PlantStatePubSubType>>(
       participant, dds::kPlantStateTopic, dds::kStreamReaderProfile, [&](const PlantState& msg, const auto&) {
         {
           std::lock_guard<std::mutex> lock(mutex);
           if (published || failed) return;
+          if (!convert::all_finite(msg)) {
+            if (rejected_states++ == 0)
+              spdlog::warn("{}: a state with a non-finite value cannot anchor the plan: waiting for the next (counted)",
+                           dds::kPlantStateTopic);
+            return;
+          }
           const model::RobotState s = convert::to_robot_state(msg);
           try {
             publish(model::tip_position(model.params, s.base_x_m, s.q), msg.stamp_s());
@@ -92,6 +99,9 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   // The plan is out: stop receiving states, every one would cost the graph a wake-up here.
   state_reader.reset();
   Shutdown::wait();
+  // The reader is gone: nothing writes these any more.
+  spdlog::info("stopping: {}, {} non-finite states rejected{}", published ? "plan published" : "no plan published",
+               rejected_states, dds::undecodable_note());
   exit_if_teardown_hangs(0);
   return 0;
 }

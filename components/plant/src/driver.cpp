@@ -69,11 +69,11 @@ ClockMode parse_clock_mode(const std::string& name) {
 std::string RunReport::summary(double period_s) const {
   std::string text = fmt::format(
       "{} {} steps in {:.3f} s wall (real-time factor {:.2f}); late commands {} ({} before the first, longest burst {}); "
-      "rejected commands {} non-finite, {} wrong mode; stale {}, unexpected {}, foreign {}; failed state writes {}; "
-      "schedule restarted {} times",
+      "rejected commands {} non-finite, {} wrong mode, {} unknown mode; stale {}, unexpected {}, foreign {}; failed state "
+      "writes {}; schedule restarted {} times",
       completed ? "completed" : interrupted ? "interrupted after" : "stopped after", periods, wall_s,
       static_cast<double>(periods) * period_s / std::max(wall_s, 1e-9), gate.late, gate.late_before_first, gate.max_late_burst,
-      gate.rejected_nonfinite, gate.rejected_mode, stale_commands, unexpected_commands, foreign_commands, publish_failures,
+      gate.rejected_nonfinite, gate.rejected_mode, invalid_mode_commands, stale_commands, unexpected_commands, foreign_commands, publish_failures,
       schedule_slips);
   if (stop != StopReason::None) text += fmt::format("; safe stop ({}) from period {}", to_string(stop), stop_seq);
   if (!fault.empty()) text += "; fault: " + fault;

@@ -45,6 +45,7 @@ class DdsStateSink : public StateSink {
   PlantState msg_;
 };
 
+// `msg` has a mode of the IDL (checked by the listener).
 Command to_command(const JointCommand& msg) {
   Command c;
   c.mode = msg.mode() == COMMAND_VELOCITY ? CommandMode::Velocity : CommandMode::Torque;
@@ -121,6 +122,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
   // Commands move the robot: only the graph's controller is obeyed (the first command writer of a
   // participant named trep_controller); anyone else's are counted and dropped.
   std::atomic<std::uint64_t> foreign_commands{0};
+  std::atomic<std::uint64_t> invalid_mode_commands{0};
   std::mutex controller_mutex;
   std::optional<eprosima::fastdds::dds::InstanceHandle_t> controller_writer;
   auto from_controller = [&](const eprosima::fastdds::dds::InstanceHandle_t& writer) {
@@ -134,6 +136,13 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
         if (!from_controller(info.publication_handle)) {
           if (foreign_commands++ == 0)
             spdlog::warn("a command from a writer other than the graph's controller was ignored (counted from here on)");
+          return;
+        }
+        // A wire value outside the IDL's enum answers nothing: the period goes without (late, then the watchdog).
+        if (msg.mode() != COMMAND_TORQUE && msg.mode() != COMMAND_VELOCITY) {
+          if (invalid_mode_commands++ == 0)
+            spdlog::warn("a command with an unknown mode ({}) was ignored (counted from here on)",
+                         static_cast<std::uint32_t>(msg.mode()));
           return;
         }
         if (lockstep) {
@@ -193,13 +202,14 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     report.unexpected_commands = mailbox.unexpected();
   }
   report.foreign_commands = foreign_commands.load();
+  report.invalid_mode_commands = invalid_mode_commands.load();
   // The plant stops first (a robot must not wait for acknowledgements), then the readers get every
   // state before this process (and its writer history) goes away; bounded, so a dead reader cannot
   // hold the exit.
   activation.end();
   if (!dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, state_writer))
     spdlog::warn("some readers did not acknowledge the last states within {} ms", dds::kAcknowledgmentBudget.count());
-  spdlog::info("{}", report.summary(options.driver.period_s));
+  spdlog::info("{}{}", report.summary(options.driver.period_s), dds::undecodable_note());
   int code = 0;
   if (!report.fault.empty()) {
     spdlog::error("fault: {}", report.fault);

@@ -13,6 +13,9 @@ inline std::array<double, 2> to_array(const model::Vec2& v) { return {v[0], v[1]
 
 model::RobotState to_robot_state(const PlantState& msg);
 void fill_plant_state(const model::RobotState& state, PlantState& msg);
+// Every number of the state is finite: a reader acts on nothing else (a NaN anchors no plan and
+// answers with no command).
+bool all_finite(const PlantState& msg);
 
 // The plant time at which a plan ends (its origin plus the end of its last segment): where the
 // plant ends the run and the launcher stops counting. Throws std::invalid_argument on an empty

@@ -21,6 +21,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
 namespace trep::dds {
 
@@ -173,7 +174,56 @@ void report_listener_exception(const std::string& topic, const char* what);
 // How many callbacks threw; run_main turns a clean exit into exit code 2 when this is > 0.
 std::uint64_t listener_exceptions();
 
-// Delivers each valid sample to `on_sample` on the DDS listener thread (the lowest-latency path).
+// The samples of one topic whose payload did not decode in this process, from any thread: the
+// first is warned about (one line), the total goes into the process's exit summary.
+class DecodeFailures {
+ public:
+  // One per topic and process, alive until exit.
+  static DecodeFailures& of(const std::string& topic);
+  void add();
+  std::uint64_t count() const { return count_.load(); }
+
+ private:
+  explicit DecodeFailures(std::string topic) : topic_(std::move(topic)) {}
+  const std::string topic_;
+  std::atomic<std::uint64_t> count_{0};
+};
+// "; 3 samples of trep/plant/state did not decode" (every topic with failures), or "" if none:
+// the tail of a process's summary line.
+std::string undecodable_note();
+
+// The generated type support, except that a payload that does not decode is counted and flagged
+// (failed_on_this_thread) instead of crashing or vanishing: the generated code lets every Fast CDR
+// exception but NotEnoughMemory escape take_next_sample (a bool byte of 2 aborts the process), and
+// Fast DDS 2.9.1 drops a sample whose deserialize returned false without a trace (later versions
+// hand it over as valid: the flag keeps it from the callback there too).
+template <class PubSubType>
+class CheckedType : public PubSubType {
+ public:
+  explicit CheckedType(DecodeFailures& failures) : failures_(failures) {}
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    try {
+      ok = PubSubType::deserialize(payload, data);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) failures_.add();
+    failed_on_this_thread() = !ok;
+    return ok;
+  }
+  // Whether the last deserialize on this thread failed: a reader's take runs it on the taking thread.
+  static bool& failed_on_this_thread() {
+    thread_local bool failed = false;
+    return failed;
+  }
+
+ private:
+  DecodeFailures& failures_;
+};
+
+// Delivers each valid sample to `on_sample` on the DDS listener thread (the lowest-latency path);
+// samples that do not decode are counted (DecodeFailures) and never delivered.
 template <class Msg, class PubSubType>
 class Reader : private eprosima::fastdds::dds::DataReaderListener {
  public:
@@ -182,8 +232,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   Reader(Participant& participant, const std::string& topic, const std::string& profile, Callback on_sample)
       : participant_(participant), topic_(topic), on_sample_(std::move(on_sample)) {
     // The callback must exist before the first sample can arrive.
-    reader_ = participant.create_reader(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()), profile,
-                                        this);
+    reader_ = participant.create_reader(
+        topic, eprosima::fastdds::dds::TypeSupport(new CheckedType<PubSubType>(DecodeFailures::of(topic))), profile, this);
   }
   ~Reader() override { participant_.delete_reader(reader_); }
   Reader(const Reader&) = delete;
@@ -197,8 +247,10 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
  private:
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
+    bool& failed = CheckedType<PubSubType>::failed_on_this_thread();
+    failed = false;
     while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
+      if (!info.valid_data || std::exchange(failed, false)) continue;
       try {
         on_sample_(sample_, info);
       } catch (const std::exception& e) {

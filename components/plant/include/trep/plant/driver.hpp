@@ -102,6 +102,7 @@ struct RunReport {
   GateCounters gate;
   std::uint64_t stale_commands = 0, unexpected_commands = 0, publish_failures = 0;
   std::uint64_t foreign_commands = 0;  // from a writer other than the graph's controller: never applied
+  std::uint64_t invalid_mode_commands = 0;  // a mode value the IDL does not define: never applied
   std::uint64_t schedule_slips = 0;    // real time: the schedule restarted after a stall of more than a period
   double wall_s = 0;
 
