@@ -11,6 +11,11 @@ function(trep_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Seeded CDR garbage for every topic (unit and integration fuzz tests), with a raw writer type.
+add_library(trep_fuzz_support STATIC support/cdr_fuzz.cpp ${TREP_SOURCE_DIR}/logger/src/raw_type.cpp)
+target_include_directories(trep_fuzz_support PUBLIC ${TREP_SOURCE_DIR}/logger/include)
+target_link_libraries(trep_fuzz_support PUBLIC trep_dds)
+
 add_subdirectory(components)
 add_subdirectory(model)
 add_subdirectory(plant_sim)

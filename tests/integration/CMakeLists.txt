@@ -34,3 +34,6 @@ target_link_libraries(test_supervision PRIVATE trep_test_support trep_dds GTest:
 target_compile_definitions(test_supervision PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_supervision ${graph_programs})
 gtest_discover_tests(test_supervision PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# The seeded fuzz of every topic's payload into the controller, trajectory, plant and logger.
+trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
+add_dependencies(test_fuzz ${graph_programs} trep-log)
