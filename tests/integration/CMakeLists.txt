@@ -42,3 +42,6 @@ target_link_libraries(test_topic PRIVATE trep_test_support trep_dds nlohmann_jso
 target_compile_definitions(test_topic PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_topic ${graph_programs} trep-log trep-topic)
 gtest_discover_tests(test_topic PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# The seeded fuzz of every topic's payload into the controller, trajectory, plant and logger.
+trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
+add_dependencies(test_fuzz ${graph_programs} trep-log)

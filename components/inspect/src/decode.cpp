@@ -405,15 +405,31 @@ xt::DynamicData_ptr deserialize(xt::DynamicPubSubType& pubsub, const xt::Dynamic
 }
 }  // namespace
 
+// Runs a walk over decoded data: DynamicData's getters throw a bare ReturnCode_t for a value the
+// type does not define (an enum's), which becomes a one-line error here.
+template <class Walk>
+void outside_the_type(std::size_t size, const std::string& type_name, Walk&& walk_data) {
+  try {
+    walk_data();
+  } catch (const std::exception&) {
+    throw;
+  } catch (...) {
+    throw std::runtime_error(
+        fmt::format("payload of {} bytes does not decode as {}: a value outside the type", size, type_name));
+  }
+}
+
 void DynamicDecoder::decode(const std::uint8_t* data, std::size_t size, std::vector<Field>& out) const {
   out.clear();
   const xt::DynamicData_ptr sample = deserialize(*impl_->pubsub, impl_->type, data, size);
-  walk(sample.get(), impl_->type, "", out);
+  outside_the_type(size, impl_->type->get_name(), [&] { walk(sample.get(), impl_->type, "", out); });
 }
 
 std::string DynamicDecoder::decode_json(const std::uint8_t* data, std::size_t size) const {
   const xt::DynamicData_ptr sample = deserialize(*impl_->pubsub, impl_->type, data, size);
-  return walk_json(sample.get(), impl_->type).dump();
+  std::string text;
+  outside_the_type(size, impl_->type->get_name(), [&] { text = walk_json(sample.get(), impl_->type).dump(); });
+  return text;
 }
 
 std::string describe_type(const xt::DynamicType_ptr& type) {
