@@ -167,8 +167,9 @@ TEST(TrepTopic, PubReachesAReaderAndRefusesWhatMovesTheRobot) {
         std::lock_guard<std::mutex> lock(mutex);
         stops.push_back(s);
       });
+  // Reliable: pub waits for its acknowledgment (a best-effort reader may match after the one write).
   trep::dds::Reader<trep::JointCommand, trep::JointCommandPubSubType> command(
-      participant, trep::topics::kCommand.name, trep::dds::kStreamBestEffortReaderProfile,
+      participant, trep::topics::kCommand.name, trep::dds::kStreamReaderProfile,
       [&](const trep::JointCommand& c, const auto&) {
         std::lock_guard<std::mutex> lock(mutex);
         commands.push_back(c);
