@@ -4,7 +4,7 @@ target_include_directories(trep_config PUBLIC include)
 target_compile_definitions(trep_config PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}")
 target_link_libraries(trep_config PUBLIC yaml-cpp fmt::fmt spdlog::spdlog Threads::Threads CLI11::CLI11)
 
-add_library(trep_dds STATIC src/dds.cpp src/topics.cpp src/convert.cpp src/app.cpp)
+add_library(trep_dds STATIC src/dds.cpp src/topics.cpp src/convert.cpp src/app.cpp src/lifecycle.cpp)
 target_link_libraries(trep_dds PUBLIC trep_config trep_model trep_idl fastrtps fastcdr CLI11::CLI11)
 add_subdirectory(plant)
 add_subdirectory(inspect)

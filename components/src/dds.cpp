@@ -161,12 +161,17 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
 };
 
+std::chrono::steady_clock::time_point exit_acknowledgment_deadline(std::chrono::milliseconds budget) {
+  static const std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::now() + budget;
+  return deadline;
+}
+
 std::string Participant::participant_name_of(const fdds::InstanceHandle_t& writer) const {
   return discovery_->name_of(eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix);
 }
 
 Participant::Participant(const std::string& name, const DdsOptions& options)
-    : discovery_(std::make_unique<Discovery>()) {
+    : name_(name), discovery_(std::make_unique<Discovery>()) {
   load_profiles(options.qos_file);
   auto* factory = DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;

@@ -12,11 +12,12 @@ eprosima::fastdds::dds::TopicDataType* make_trajectory_plan() { return new Traje
 eprosima::fastdds::dds::TopicDataType* make_base_estimate() { return new BaseEstimatePubSubType(); }
 eprosima::fastdds::dds::TopicDataType* make_bridge_status() { return new BridgeStatusPubSubType(); }
 eprosima::fastdds::dds::TopicDataType* make_estop() { return new EStopPubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_process_status() { return new ProcessStatusPubSubType(); }
 }  // namespace detail
 
 const std::vector<const Topic*>& all() {
   static const std::vector<const Topic*> topics = {&kPlantState,   &kCommand,       &kDiagnostics, &kTrajectory,
-                                                   &kBaseEstimate, &kBridgeStatus, &kBridgeEstop};
+                                                   &kBaseEstimate, &kBridgeStatus, &kBridgeEstop, &kLifecycle};
   return topics;
 }
 

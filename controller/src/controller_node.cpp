@@ -13,6 +13,7 @@
 
 #include "trep/components/convert.hpp"
 #include "trep/components/exit_guard.hpp"
+#include "trep/components/lifecycle.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
@@ -24,6 +25,7 @@ struct ControllerNode::Impl {
         options(o),
         base_estimator(o.base_estimator),
         participant(dds::kControllerParticipant, d),
+        lifecycle(participant, dds::kControllerParticipant),
         command_writer(participant, topics::kCommand.name, topics::kCommand.writer_profile),
         diagnostics_writer(participant, topics::kDiagnostics.name, topics::kDiagnostics.writer_profile),
         estimate_writer(participant, topics::kBaseEstimate.name, topics::kBaseEstimate.writer_profile),
@@ -161,6 +163,7 @@ struct ControllerNode::Impl {
   std::uint64_t answered = 0;
   // Declaration order = construction order: writers exist before readers can call back.
   dds::Participant participant;
+  lifecycle::Reporter lifecycle;
   dds::Writer<JointCommand, JointCommandPubSubType> command_writer;
   dds::Writer<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_writer;
   dds::Writer<trep::BaseEstimate, BaseEstimatePubSubType> estimate_writer;
@@ -175,7 +178,12 @@ ControllerNode::ControllerNode(const model::ModelParams& params, const Controlle
 ControllerNode::~ControllerNode() = default;
 
 int ControllerNode::run() {
+  return impl_->lifecycle.run([this] { return run_answering(); });
+}
+
+int ControllerNode::run_answering() {
   Impl& impl = *impl_;
+  impl.lifecycle.report(LifecycleState::LIFECYCLE_READY, "waiting for the plant, its state and the plan");
   const auto timeout = std::chrono::milliseconds(std::llround(impl.options.start_timeout_s * 1000));
   // Bounded and Ctrl-C aware, as the plant's wait for the graph.
   const WaitOutcome matched = wait_until(
@@ -187,7 +195,10 @@ int ControllerNode::run() {
       timeout);
   if (matched == WaitOutcome::Shutdown) {
     std::lock_guard<std::mutex> lock(impl.mutex);
-    if (impl.rejected_plans > 0) return 2;
+    if (impl.rejected_plans > 0) {
+      impl.lifecycle.report(LifecycleState::LIFECYCLE_FAILED, fmt::format("{} malformed plans refused", impl.rejected_plans));
+      return 2;
+    }
     spdlog::info("interrupted while waiting for the graph");
     return 0;
   }
@@ -203,7 +214,9 @@ int ControllerNode::run() {
   }
   spdlog::info("law {} (b_b = {}): answering plant states{}", law_name(impl.options.law), impl.diagnostics.b_b(),
                impl.options.params.friction.valid ? " (with the identified friction model)" : "");
+  impl.lifecycle.report(LifecycleState::LIFECYCLE_RUNNING, fmt::format("answering with {}", law_name(impl.options.law)));
   Shutdown::wait();
+  impl.lifecycle.report(LifecycleState::LIFECYCLE_STOPPING);
   // Every reliable reader (plant, logger) gets what was written before this process goes away.
   if (!dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, impl.command_writer, impl.diagnostics_writer,
                                      impl.estimate_writer))
@@ -216,6 +229,7 @@ int ControllerNode::run() {
   spdlog::info("stopping: answered {} states, {} guard activations, {} non-finite states rejected{}", impl.answered,
                impl.guard_count, impl.rejected_states, dds::undecodable_note());
   const int code = impl.rejected_plans > 0 ? 2 : 0;
+  if (code != 0) impl.lifecycle.report(LifecycleState::LIFECYCLE_FAILED, fmt::format("{} malformed plans refused", impl.rejected_plans));
   exit_if_teardown_hangs(code);
   return code;
 }

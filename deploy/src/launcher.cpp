@@ -19,6 +19,7 @@
 
 #include "trep/components/convert.hpp"
 #include "trep/components/dds.hpp"
+#include "trep/components/lifecycle.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
@@ -49,13 +50,15 @@ class Monitor {
  public:
   Monitor(const dds::DdsOptions& options, double period_s)
       : period_s_(period_s),
-        participant_("trep_launch_monitor", options),
+        participant_("trep_launch", options),
+        lifecycle_(participant_),
         diagnostics_(participant_, topics::kDiagnostics.name, topics::kDiagnostics.reader_profile,
                      [this](const ControllerDiagnostics& m, const auto&) { store(m); }),
         plans_(participant_, topics::kTrajectory.name, topics::kTrajectory.reader_profile,
                [this](const TrajectoryPlan& p, const auto&) { store(p); }) {}
 
   bool graph_matched() const { return diagnostics_.matched() >= 1 && plans_.matched() >= 1; }
+  const lifecycle::GraphStatus& lifecycle() const { return lifecycle_; }
 
   // Every period of the plan has its diagnostics.
   bool complete() const {
@@ -126,32 +129,53 @@ class Monitor {
   std::uint64_t periods_ = 0;
   Clock::time_point last_arrival_ = Clock::now();
   dds::Participant participant_;
+  lifecycle::GraphStatus lifecycle_;
   dds::Reader<ControllerDiagnostics, ControllerDiagnosticsPubSubType> diagnostics_;
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plans_;
 };
 
+// One row of the graph's process table: what the supervisor starts, watches and stops.
+struct ProcessRow {
+  std::string name;                // in the launcher's messages
+  std::string participant;         // its name on trep/lifecycle; "" for a process without DDS (the emulator)
+  std::vector<std::string> argv;
+  bool starts_the_run = false;     // started once every other process is READY (the plant and its robot)
+  bool may_finish = false;         // its exit ends the run (exit 0, or 3 when safe stops are results)
+  bool stop_last = false;          // stopped after all the others (the logger, so that it records the whole run)
+};
+
 class Graph {
  public:
+  explicit Graph(const lifecycle::GraphStatus& lifecycle) : lifecycle_(lifecycle) {}
 
-  // `stop_last`: stopped after all the others (the logger, so that it records the whole run).
-  void start(const std::string& name, const std::vector<std::string>& argv, const ChildProcess::Env& env,
-             bool stop_last = false) {
-    spdlog::debug("starting {}: {}", name, fmt::join(argv, " "));
-    children_.push_back(std::make_unique<ChildProcess>(name, argv, env));
-    stop_last_.push_back(stop_last);
+  void start(const ProcessRow& row, const ChildProcess::Env& env) {
+    spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
+    children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env));
+    rows_.push_back(row);
   }
-  // Throws naming the first process that ended, unless it is `allowed_to_finish` with exit 0 (or
-  // with exit 3, its safe stop, when `safe_stop_ok`).
-  bool check(const std::string& allowed_to_finish = "", bool safe_stop_ok = false) {
+  // Throws naming the first process that ended, with its last lifecycle status, unless it may
+  // finish and ended with exit 0 (or 3, its safe stop, when `safe_stop_ok`); true if it did.
+  bool check(bool safe_stop_ok = false) {
     if (Clock::now() - segments_noted_ > 500ms) note_segments();
-    for (auto& child : children_) {
-      if (const auto status = child->poll()) {
-        if (child->name() == allowed_to_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
+    for (std::size_t i = 0; i < children_.size(); ++i) {
+      ChildProcess& child = *children_[i];
+      if (const auto status = child.poll()) {
+        if (rows_[i].may_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
+        std::string last;
+        if (const auto reported = rows_[i].participant.empty() ? std::nullopt : lifecycle_.of(rows_[i].participant))
+          last = ": last reported " + lifecycle::describe(*reported);
         throw std::runtime_error(
-            fmt::format("process '{}' ended unexpectedly ({})", child->name(), ChildProcess::describe(*status)));
+            fmt::format("process '{}' ended unexpectedly ({}){}", child.name(), ChildProcess::describe(*status), last));
       }
     }
     return false;
+  }
+  // The processes started so far that report on trep/lifecycle and are not READY yet, described.
+  std::vector<std::string> not_ready() const {
+    std::vector<std::string> names;
+    for (const ProcessRow& row : rows_)
+      if (!row.participant.empty()) names.push_back(row.participant);
+    return lifecycle_.not_ready(names);
   }
   // Stops every process: all at once, then those started `stop_last`, each wave within one grace
   // period; returns the names of those that did not exit cleanly (`safe_stopped` may have ended in
@@ -161,7 +185,7 @@ class Graph {
     for (const bool last : {false, true}) {
       std::vector<std::size_t> wave;
       for (std::size_t i = 0; i < children_.size(); ++i)
-        if (stop_last_[i] == last) wave.push_back(i);
+        if (rows_[i].stop_last == last) wave.push_back(i);
       for (std::size_t i : wave) children_[i]->send_signal(SIGTERM);
       const auto deadline = Clock::now() + kStopGrace;
       for (std::size_t i : wave) {
@@ -180,7 +204,7 @@ class Graph {
       }
     }
     children_.clear();
-    stop_last_.clear();
+    rows_.clear();
     // What a killed process could not release: its segments (its ports: PortSweep).
     if (const std::size_t removed = remove_dead_segments(segments_))
       spdlog::info("removed {} shared-memory files left by processes that were killed", removed);
@@ -208,17 +232,18 @@ class Graph {
   static constexpr std::chrono::milliseconds kStopGrace{3000};
   std::set<std::string> segments_;
   Clock::time_point segments_noted_{};
+  const lifecycle::GraphStatus& lifecycle_;
   std::vector<std::unique_ptr<ChildProcess>> children_;
-  std::vector<bool> stop_last_;
+  std::vector<ProcessRow> rows_;
 };
 
-// Waits for `done` (which supervises the graph); throws on timeout or Ctrl-C.
-template <class Done>
-void supervise(double timeout_s, const std::string& what, Done done) {
+// Waits for `done` (which supervises the graph); throws on timeout, saying `what()` it waited for, or on Ctrl-C.
+template <class Done, class What>
+void supervise(double timeout_s, What what, Done done) {
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
   while (!done()) {
     if (Shutdown::wait_for(10ms)) throw RunInterrupted();
-    if (Clock::now() > deadline) throw std::runtime_error(fmt::format("timed out after {} s waiting for {}", timeout_s, what));
+    if (Clock::now() > deadline) throw std::runtime_error(fmt::format("timed out after {} s waiting for {}", timeout_s, what()));
   }
 }
 
@@ -249,7 +274,8 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
     return argv;
   };
 
-  Graph graph;
+  // The process table: one row per process, in start order.
+  std::vector<ProcessRow> table;
   RunResult result;
   const int logger_readers = config.logger ? 1 : 0;
   if (config.logger) {
@@ -257,12 +283,12 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
     std::vector<std::string> args = {"--out", result.log_file};
     if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
     // Started first and stopped last, so it records the whole run.
-    graph.start("logger", command("logger/trep_logger", args), env, /*stop_last=*/true);
+    table.push_back({"logger", "trep_logger", command("logger/trep_logger", args), false, false, true});
   }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
-  graph.start("trajectory", command("trajectory/trep_trajectory", trajectory_args), env);
+  table.push_back({"trajectory", "trep_trajectory", command("trajectory/trep_trajectory", trajectory_args)});
   std::vector<std::string> controller_args = {
       "--law", run.law, "--command-readers", std::to_string(1 + logger_readers), "--diagnostics-readers",
       std::to_string(1 + logger_readers), "--estimate-readers", std::to_string(logger_readers), "--start-timeout",
@@ -272,11 +298,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   const std::string& clock = run_clock(config, run);
   if (clock == "realtime" && config.rt_priority > 0)
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
-  graph.start("controller", command("controller/trep_controller", controller_args), env);
-  supervise(config.start_timeout_s, "the controller and trajectory to match", [&] {
-    graph.check();
-    return monitor.graph_matched();
-  });
+  table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args)});
 
   // The controller, the trajectory (its first sample) and the logger read the state.
   const int state_readers = 2 + logger_readers;
@@ -301,21 +323,43 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
       if (!hw.emulator_initial_q_deg.empty())
         emulator.insert(emulator.end(), {"--initial-q-deg", fmt::format("{:.17g},{:.17g},{:.17g}", hw.emulator_initial_q_deg[0],
                                                                         hw.emulator_initial_q_deg[1], hw.emulator_initial_q_deg[2])});
-      graph.start("robot_emulator", emulator, env);
+      table.push_back({"robot_emulator", "", emulator, true});
     }
     plant_args.insert(plant_args.end(), {"--device", hw.device_file, "--connect-timeout", fmt::format("{}", config.start_timeout_s)});
     if (!robot.empty()) plant_args.insert(plant_args.end(), {"--robot", robot});
     if (!bind.empty()) plant_args.insert(plant_args.end(), {"--bind", bind});
   }
-  graph.start(plant.name, command(plant.executable, plant_args), env);
+  // Its participant is named as its executable (trep_plant_sim, trep_hw_bridge).
+  table.push_back({plant.name, std::filesystem::path(plant.executable).filename().string(),
+                   command(plant.executable, plant_args), true, true});
+
+  // The supervisor only starts, watches and stops: the graph first, then, once every process of it
+  // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.
+  Graph graph(monitor.lifecycle());
+  for (const ProcessRow& row : table)
+    if (!row.starts_the_run) graph.start(row, env);
+  supervise(
+      config.start_timeout_s,
+      [&] {
+        const std::vector<std::string> waiting = graph.not_ready();
+        return waiting.empty() ? std::string("the launcher's readers to match")
+                               : fmt::format("the graph to be ready: {}", fmt::join(waiting, "; "));
+      },
+      [&] {
+        graph.check();
+        return monitor.graph_matched() && graph.not_ready().empty();
+      });
+  for (const ProcessRow& row : table)
+    if (row.starts_the_run) graph.start(row, env);
   const auto t0 = Clock::now();
-  supervise(config.run_timeout_s, "the run to complete", [&] { return graph.check(plant.name, run.allow_safe_stop); });
+  supervise(config.run_timeout_s, [] { return std::string("the run to complete"); },
+            [&] { return graph.check(run.allow_safe_stop); });
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   // A real-time robot's bridge skips the packets it fell behind on: it publishes fewer states than
   // the plan has periods, and the run is complete once the graph has gone quiet.
   const bool exact = !(plant.hardware && clock == "realtime");
-  supervise(10.0, "the last samples (" + monitor.progress() + ")",
+  supervise(10.0, [&] { return "the last samples (" + monitor.progress() + ")"; },
             [&] { return monitor.complete() || (!exact && monitor.quiet_for(500ms)); });
   const std::vector<std::string> unclean = graph.stop_all(run.allow_safe_stop ? plant.name : "");
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));

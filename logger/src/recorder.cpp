@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "trep/components/config.hpp"
+#include "trep/components/lifecycle.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/idl/idl_text.hpp"
 #include "trep/components/topics.hpp"
@@ -60,8 +61,9 @@ std::map<std::string, std::string> qos_metadata(const fdds::DataReaderQos& qos, 
 // samples a writer dropped, in either reliability, and never counts a reliable repair.
 class TopicRecorder : public fdds::DataReaderListener {
  public:
-  TopicRecorder(std::string topic, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex)
-      : topic_(std::move(topic)), channel_(channel), writer_(writer), writer_mutex_(writer_mutex) {}
+  // `latched`: its writers keep only their newest sample, so earlier ones are not missed but replaced.
+  TopicRecorder(std::string topic, bool latched, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex)
+      : topic_(std::move(topic)), latched_(latched), channel_(channel), writer_(writer), writer_mutex_(writer_mutex) {}
 
   void on_data_available(fdds::DataReader* reader) override {
     fdds::SampleInfo info;
@@ -88,6 +90,7 @@ class TopicRecorder : public fdds::DataReaderListener {
   void count_sequence(const eprosima::fastrtps::rtps::SampleIdentity& id) {
     const std::uint64_t seq = id.sequence_number().to64long();
     auto [last, first_sample] = last_sequence_.try_emplace(id.writer_guid(), seq);
+    if (latched_) return;
     if (first_sample) {
       before_first_ += seq > 1 ? seq - 1 : 0;
       return;
@@ -97,6 +100,7 @@ class TopicRecorder : public fdds::DataReaderListener {
   }
 
   const std::string topic_;
+  const bool latched_;
   const std::uint16_t channel_;
   mcap::Writer& writer_;
   std::mutex& writer_mutex_;
@@ -169,6 +173,10 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
                                            {"domain_id", std::to_string(dds_options.domain_id)}});
 
   dds::Participant participant("trep_logger", dds_options);
+  // Its own participant: one participant holds one type support per type name, and this one's
+  // trep::ProcessStatus is the recorder's pass-through type.
+  dds::Participant status_participant("trep_logger", dds_options);
+  lifecycle::Reporter lifecycle(status_participant, status_participant.name());
   std::map<std::string, std::uint16_t> schema_of_type;
   std::vector<std::unique_ptr<TopicRecorder>> recorders;
   std::vector<fdds::DataReader*> readers;
@@ -181,7 +189,9 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
     // The channel exists before its reader can deliver anything.
     const std::uint16_t channel = writer.add_channel(
         schema->second, t.topic, "cdr", qos_metadata(participant.reader_qos(t.qos_profile), t.type_name, t.qos_profile));
-    recorders.push_back(std::make_unique<TopicRecorder>(t.topic, channel, writer, writer_mutex));
+    const topics::Topic* known = topics::find(t.topic);
+    const bool latched = known != nullptr && known->role == topics::Role::Latched;
+    recorders.push_back(std::make_unique<TopicRecorder>(t.topic, latched, channel, writer, writer_mutex));
     fdds::DataReader* reader = participant.create_reader(t.topic, fdds::TypeSupport(new RawPubSubType(t.type_name)),
                                                          t.qos_profile, recorders.back().get());
     readers.push_back(reader);
@@ -199,10 +209,12 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   const std::uint64_t check_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(kFlushCheck).count();
   const std::uint64_t max_age_ns =
       options.writer.chunk_duration_ns > 2 * check_ns ? options.writer.chunk_duration_ns - check_ns : check_ns;
+  lifecycle.report(LifecycleState::LIFECYCLE_READY, fmt::format("recording {} topics", options.topics.size()));
   while (!Shutdown::wait_for(kFlushCheck)) {
     std::lock_guard<std::mutex> lock(writer_mutex);
     writer.flush_if_older(wall_ns(), max_age_ns);
   }
+  lifecycle.report(LifecycleState::LIFECYCLE_STOPPING, "closing the log");
   // Stop reception first: everything already taken is in the writer and gets written by close().
   for (fdds::DataReader* r : readers) participant.delete_reader(r);
   {
@@ -227,6 +239,7 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   }
   if (missed > 0) std::printf("logger: %llu samples missed\n", static_cast<unsigned long long>(missed));
   std::fflush(stdout);
+  lifecycle.report(LifecycleState::LIFECYCLE_FINISHED, fmt::format("{} messages in {}", total, writer.final_path()));
   return 0;
 }
 

@@ -16,7 +16,7 @@ using namespace trep;
 
 TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
   std::set<std::string> names;
-  ASSERT_EQ(topics::all().size(), 7u);
+  ASSERT_EQ(topics::all().size(), 8u);
   for (const topics::Topic* t : topics::all()) {
     EXPECT_TRUE(names.insert(t->name).second) << t->name;
     EXPECT_EQ(std::string(t->name).rfind("trep/", 0), 0u) << t->name;
@@ -25,7 +25,9 @@ TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
     EXPECT_TRUE(inspect::compiled_type(t->type_name)) << t->type_name;
     const bool stream = t->role == topics::Role::Stream;
     EXPECT_EQ(std::string(t->writer_profile), stream ? dds::kStreamWriterProfile : dds::kLatchedWriterProfile) << t->name;
-    EXPECT_EQ(std::string(t->reader_profile), stream ? dds::kStreamReaderProfile : dds::kLatchedReaderProfile) << t->name;
+    // One writer per process on trep/lifecycle: its readers keep every writer's sample.
+    const char* latched_reader = t == &topics::kLifecycle ? dds::kStatusReaderProfile : dds::kLatchedReaderProfile;
+    EXPECT_EQ(std::string(t->reader_profile), stream ? dds::kStreamReaderProfile : latched_reader) << t->name;
     EXPECT_EQ(topics::find(t->name), t);
   }
   EXPECT_EQ(topics::find("trep/nothing"), nullptr);

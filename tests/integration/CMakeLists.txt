@@ -45,3 +45,6 @@ gtest_discover_tests(test_topic PROPERTIES LABELS integration RUN_SERIAL TRUE DI
 # The seeded fuzz of every topic's payload into the controller, trajectory, plant and logger.
 trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
 add_dependencies(test_fuzz ${graph_programs} trep-log)
+# Every process's lifecycle on trep/lifecycle, observed from outside.
+trep_add_test(test_lifecycle SOURCES test_lifecycle.cpp LIBS trep_test_support trep_dds LABEL integration)
+add_dependencies(test_lifecycle ${graph_programs} trep-topic)

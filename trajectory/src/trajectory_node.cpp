@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "trep/components/convert.hpp"
+#include "trep/components/lifecycle.hpp"
 #include "trep/components/exit_guard.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/trajectory/plan_message.hpp"
@@ -41,6 +42,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   }
 
   dds::Participant participant("trep_trajectory", dds_options);
+  lifecycle::Reporter lifecycle(participant, participant.name());
   dds::Writer<TrajectoryPlan, TrajectoryPlanPubSubType> writer(participant, topics::kTrajectory.name,
                                                                topics::kTrajectory.writer_profile);
   std::mutex mutex;
@@ -57,6 +59,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   if (options.start_from_model) {
     // Anchored at no state: the plan starts at plant time 0.
     publish(model::tip_position(model.params, model.initial_state.base_x_m, model.initial_state.q), 0.0);
+    lifecycle.report(LifecycleState::LIFECYCLE_RUNNING, "plan published");
     Shutdown::wait();
     exit_if_teardown_hangs(0);
     return 0;
@@ -88,6 +91,7 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
         anchored.notify_all();
       });
   spdlog::info("waiting for the first plant state to anchor the plan at the tip");
+  lifecycle.report(LifecycleState::LIFECYCLE_READY, "waiting for the first plant state to anchor the plan");
   {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
                                                                   std::chrono::duration<double>(options.start_timeout_s));
@@ -102,13 +106,16 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
       anchored.wait_for(lock, std::chrono::milliseconds(50));
     }
     if (failed) {
+      lifecycle.report(LifecycleState::LIFECYCLE_FAILED, "no plan was published: no usable first plant state");
       exit_if_teardown_hangs(2);
       return 2;
     }
   }
   // The plan is out: stop receiving states, every one would cost the graph a wake-up here.
   state_reader.reset();
+  lifecycle.report(LifecycleState::LIFECYCLE_RUNNING, "plan published");
   Shutdown::wait();
+  lifecycle.report(LifecycleState::LIFECYCLE_STOPPING);
   // The reader is gone: nothing writes these any more.
   spdlog::info("stopping: {}, {} non-finite states rejected{}", published ? "plan published" : "no plan published",
                rejected_states, dds::undecodable_note());

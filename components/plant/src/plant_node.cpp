@@ -12,6 +12,7 @@
 
 #include "trep/components/command_line.hpp"
 #include "trep/components/convert.hpp"
+#include "trep/components/lifecycle.hpp"
 #include "trep/components/exit_guard.hpp"
 #include "trep/components/realtime.hpp"
 #include "trep/components/shutdown.hpp"
@@ -110,8 +111,20 @@ void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock
   options.driver.period_s = period_s;
 }
 
+namespace {
+int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model::ModelParams& params,
+                  const PlantNodeOptions& options, dds::Participant& participant);
+}  // namespace
+
 int run_plant_node(Backend& backend, const model::ModelParams& params, const PlantNodeOptions& options,
                    dds::Participant& participant) {
+  lifecycle::Reporter lifecycle(participant, participant.name());
+  return lifecycle.run([&] { return run_reporting(lifecycle, backend, params, options, participant); });
+}
+
+namespace {
+int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model::ModelParams& params,
+                  const PlantNodeOptions& options, dds::Participant& participant) {
   if (backend.configure() != Status::Ok) throw std::runtime_error("cannot configure the plant: " + backend.last_error());
   const bool lockstep = options.driver.clock == ClockMode::Lockstep;
 
@@ -166,6 +179,8 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
       });
 
   spdlog::info("waiting for {} state reader(s) and a command writer", options.expect_state_readers);
+  lifecycle.report(LifecycleState::LIFECYCLE_STARTING,
+                   fmt::format("waiting for {} state reader(s) and a command writer", options.expect_state_readers));
   const auto timeout = std::chrono::duration_cast<std::chrono::nanoseconds>(
       std::chrono::duration<double>(options.start_timeout_s));
   const WaitOutcome matched = wait_until(
@@ -186,11 +201,13 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
     spdlog::info("interrupted while activating the plant");
     return 0;
   }
+  lifecycle.report(LifecycleState::LIFECYCLE_READY, "graph matched");
   spdlog::info("graph matched: running {} at {} s per period{}", lockstep ? "lockstep" : "in real time",
                options.driver.period_s,
                options.driver.duration_s > 0 ? fmt::format(" for {} s", options.driver.duration_s)
                                              : std::string(" until the plan's end"));
 
+  lifecycle.report(LifecycleState::LIFECYCLE_RUNNING, lockstep ? "lockstep" : "real time");
   RunReport report;
   if (lockstep) {
     driver.start();
@@ -206,6 +223,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
   // The plant stops first (a robot must not wait for acknowledgements), then the readers get every
   // state before this process (and its writer history) goes away; bounded, so a dead reader cannot
   // hold the exit.
+  lifecycle.report(LifecycleState::LIFECYCLE_STOPPING);
   activation.end();
   if (!dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, state_writer))
     spdlog::warn("some readers did not acknowledge the last states within {} ms", dds::kAcknowledgmentBudget.count());
@@ -213,6 +231,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
   int code = 0;
   if (!report.fault.empty()) {
     spdlog::error("fault: {}", report.fault);
+    lifecycle.report(LifecycleState::LIFECYCLE_FAILED, "fault: " + report.fault);
     code = kExitSafeStop;
   } else if (report.stop != StopReason::None) {
     const Capabilities caps = backend.capabilities();
@@ -221,12 +240,15 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
                                               caps.torque ? "torque" : "joint rate")
                                 : to_string(report.stop);
     spdlog::error("the run ended in a safe stop ({}) from period {}", why, report.stop_seq);
+    lifecycle.report(LifecycleState::LIFECYCLE_FAILED, fmt::format("safe stop ({}) from period {}", why, report.stop_seq));
     code = kExitSafeStop;
   }
+  lifecycle.report(LifecycleState::LIFECYCLE_FINISHED, fmt::format("{} periods", report.periods));
   if (options.on_finished) options.on_finished();
   spdlog::default_logger()->flush();
   exit_if_teardown_hangs(code);
   return code;
 }
+}  // namespace
 
 }  // namespace trep::plant

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -257,8 +258,7 @@ class RawReader : public fdds::DataReaderListener {
     if (t != nullptr && t->role == topics::Role::Latched && w.type_name == t->type_name) {
       qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
       qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-      qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-      qos.history().depth = 1;
+      qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;  // several writers' newest (trep/lifecycle): none overwritten
     } else {
       qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
       qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
@@ -405,6 +405,54 @@ int run_echo(const Options& o, const std::string& topic, long count, bool csv, b
   }
   if (printed == 0 && undecodable > 0)
     throw NothingFound(fmt::format("{}: none of {} samples decoded as {}", topic, undecodable, type->type_name));
+  return 0;
+}
+
+// --- status ----------------------------------------------------------------------------------
+
+// A CSV cell's text ("a, b" quoted, quotes doubled) as plain text.
+std::string unquoted_csv(const std::string& cell) {
+  if (cell.size() < 2 || cell.front() != '"' || cell.back() != '"') return cell;
+  std::string out;
+  for (std::size_t i = 1; i + 1 < cell.size(); ++i) {
+    out += cell[i];
+    if (cell[i] == '"' && cell[i + 1] == '"') ++i;
+  }
+  return out;
+}
+
+// The newest trep/lifecycle status of every process, one row each, by graph then process.
+int run_status(const Options& o) {
+  Observer observer(o.domain_id(), o.qos(), o.reader_partitions());
+  const auto writers = writers_of(wait_for_topic(observer, o, topics::kLifecycle.name, true));
+  const auto type = inspect::compiled_type(topics::kLifecycle.type_name);
+  const inspect::DynamicDecoder decoder(type);
+  RawReader reader(observer, topics::kLifecycle.name, writers);
+  std::map<std::pair<std::string, std::string>, std::map<std::string, std::string>> newest;  // (graph, process) -> fields
+  std::vector<inspect::Field> fields;
+  // Latched: every writer's newest arrives at once; the table is complete once the reader goes quiet.
+  while (auto sample = reader.next(newest.empty() ? o.timeout() : milliseconds(300))) {
+    try {
+      decoder.decode(sample->bytes.data(), sample->bytes.size(), fields);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", topics::kLifecycle.name, e.what());
+      continue;
+    }
+    std::map<std::string, std::string> row;
+    for (const auto& f : fields) row[f.name] = unquoted_csv(f.text);
+    EndpointInfo w;
+    const std::string graph = observer.writer(sample->writer, w) ? graph_text(w.partitions) : "?";
+    newest[{graph, row["process"]}] = row;
+  }
+  if (newest.empty()) throw NothingFound(fmt::format("no lifecycle status on {} within {} s", o.where(), o.timeout_s));
+  std::printf("%-20s %-18s %-9s %8s  %-16s %s\n", "graph", "process", "state", "pid", "host", "reason");
+  for (auto& [key, row] : newest) {
+    std::string state = row["state"];
+    if (state.rfind("LIFECYCLE_", 0) == 0) state = state.substr(10);
+    std::transform(state.begin(), state.end(), state.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::printf("%-20s %-18s %-9s %8s  %-16s %s\n", key.first.c_str(), key.second.c_str(), state.c_str(),
+                row["pid"].c_str(), row["host"].c_str(), row["reason"].c_str());
+  }
   return 0;
 }
 
@@ -561,6 +609,8 @@ int main(int argc, char** argv) {
   hz->add_option("--window", window, "samples the statistics cover (default 1000)")->check(integer_in(2, 1000000));
   hz->add_option("--reports", reports, "stop after this many reports (default: until Ctrl-C or the writers leave)")
       ->check(integer_in(1, 1000000));
+  CLI::App* status = app.add_subcommand("status", "every process's lifecycle state (trep/lifecycle): graph, process, state, pid, host, reason");
+  add_common(*status, o);
   CLI::App* pub = app.add_subcommand("pub", "publish one sample from YAML/JSON field values, e.g. pub trep/bridge/estop '{stop: true, source: operator}'");
   add_common(*pub, o);
   pub->add_option("topic", topic, "topic name (one of the trep catalog's)")->required();
@@ -571,7 +621,7 @@ int main(int argc, char** argv) {
     try {
       app.get_subcommand(argv[1]);
     } catch (const CLI::OptionNotFound&) {
-      std::fprintf(stderr, "%s: error: unknown subcommand '%s' (list, info, echo, hz, pub; see --help)\n", kName, argv[1]);
+      std::fprintf(stderr, "%s: error: unknown subcommand '%s' (list, info, echo, hz, status, pub; see --help)\n", kName, argv[1]);
       return 2;
     }
   }
@@ -582,6 +632,7 @@ int main(int argc, char** argv) {
     else if (*info) code = run_info(o, topic);
     else if (*echo) code = run_echo(o, topic, count, csv, json);
     else if (*hz) code = run_hz(o, topic, window, reports);
+    else if (*status) code = run_status(o);
     else if (*pub) code = run_pub(o, topic, fields, force);
   } catch (const NothingFound& e) {
     std::fflush(stdout);

@@ -87,6 +87,7 @@ class Participant {
   void delete_writer(eprosima::fastdds::dds::DataWriter* writer);
   void delete_reader(eprosima::fastdds::dds::DataReader* reader);
   eprosima::fastdds::dds::DomainParticipant* get() { return participant_; }
+  const std::string& name() const { return name_; }  // as announced in discovery, e.g. trep_controller
   // The name the participant of `writer` (a sample's publication handle) announced in discovery;
   // "" if that participant is unknown (not discovered, or gone).
   std::string participant_name_of(const eprosima::fastdds::dds::InstanceHandle_t& writer) const;
@@ -95,6 +96,7 @@ class Participant {
   class Discovery;
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TypeSupport& type);
 
+  std::string name_;
   std::unique_ptr<Discovery> discovery_;  // outlives participant_, which calls it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
@@ -140,11 +142,15 @@ class Writer : private eprosima::fastdds::dds::DataWriterListener {
 // promptly after a kill -9 of one of its processes.
 inline constexpr std::chrono::milliseconds kAcknowledgmentBudget{1000};
 
-// Waits until every reliable reader of each writer acknowledged what it was sent, all within one
-// `budget`; false if some did not.
+// The end of this process's exit budget: `budget` from the first call, the same for every later
+// call, so every wait of a process at exit (its data writers, then its lifecycle status) shares it.
+std::chrono::steady_clock::time_point exit_acknowledgment_deadline(std::chrono::milliseconds budget);
+
+// Waits until every reliable reader of each writer acknowledged what it was sent, all within the
+// process's one exit budget (exit_acknowledgment_deadline); false if some did not.
 template <class... Writers>
 bool wait_for_acknowledgments(std::chrono::milliseconds budget, Writers&... writers) {
-  const auto deadline = std::chrono::steady_clock::now() + budget;
+  const auto deadline = exit_acknowledgment_deadline(budget);
   auto left = [&] {
     return std::max(std::chrono::milliseconds(0),
                     std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));

@@ -19,6 +19,7 @@ inline constexpr const char* kStreamReaderProfile = "stream_reader";
 inline constexpr const char* kStreamBestEffortReaderProfile = "stream_reader_best_effort";
 inline constexpr const char* kLatchedWriterProfile = "latched_writer";
 inline constexpr const char* kLatchedReaderProfile = "latched_reader";
+inline constexpr const char* kStatusReaderProfile = "status_reader";  // latched, one writer per process: keep all
 }  // namespace dds
 
 namespace topics {
@@ -49,6 +50,7 @@ eprosima::fastdds::dds::TopicDataType* make_trajectory_plan();
 eprosima::fastdds::dds::TopicDataType* make_base_estimate();
 eprosima::fastdds::dds::TopicDataType* make_bridge_status();
 eprosima::fastdds::dds::TopicDataType* make_estop();
+eprosima::fastdds::dds::TopicDataType* make_process_status();
 }  // namespace detail
 
 inline constexpr Topic kPlantState{"trep/plant/state", "trep::PlantState", Role::Stream,
@@ -79,6 +81,10 @@ inline constexpr Topic kBridgeEstop{"trep/bridge/estop", "trep::EStop", Role::La
                                     dds::kLatchedWriterProfile, dds::kLatchedReaderProfile,
                                     "tools, trep_launch", "trep_hw_bridge, trep_logger",
                                     false, detail::make_estop};
+inline constexpr Topic kLifecycle{"trep/lifecycle", "trep::ProcessStatus", Role::Latched,
+                                  dds::kLatchedWriterProfile, dds::kStatusReaderProfile,
+                                  "every process of the graph", "trep_launch, trep_logger, tools",
+                                  false, detail::make_process_status};
 
 // Every topic above, in that order.
 const std::vector<const Topic*>& all();
@@ -100,6 +106,7 @@ inline constexpr const char* kTrajectoryTopic = topics::kTrajectory.name;
 inline constexpr const char* kBaseEstimateTopic = topics::kBaseEstimate.name;
 inline constexpr const char* kBridgeStatusTopic = topics::kBridgeStatus.name;
 inline constexpr const char* kBridgeEstopTopic = topics::kBridgeEstop.name;
+inline constexpr const char* kLifecycleTopic = topics::kLifecycle.name;
 }  // namespace dds
 
 }  // namespace trep

@@ -31,6 +31,7 @@ class ControllerNode {
   int run();
 
  private:
+  int run_answering();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
