@@ -1,6 +1,11 @@
-add_library(trep_deploy_lib STATIC src/metrics.cpp src/launch_config.cpp)
+# The supervisor (deploy config, process table, lifecycle readiness) and, above it, the experiment
+# runner of the main job (deploy/experiment); trep_launch is the main job's program.
+add_library(trep_deploy_lib STATIC src/launch_config.cpp src/supervisor.cpp)
 target_include_directories(trep_deploy_lib PUBLIC include)
-target_link_libraries(trep_deploy_lib PUBLIC trep_config trep_controller_lib trep_trajectory_lib nlohmann_json::nlohmann_json)
+target_link_libraries(trep_deploy_lib PUBLIC trep_config trep_dds trep_controller_lib trep_trajectory_lib trep_trajectory_msg
+                      trep_plant_node)
 
-add_executable(trep_launch src/main.cpp src/launcher.cpp)
-target_link_libraries(trep_launch PRIVATE trep_deploy_lib trep_log_lib trep_plant_node)
+add_subdirectory(experiment)
+
+add_executable(trep_launch src/main.cpp)
+target_link_libraries(trep_launch PRIVATE trep_experiment)

@@ -12,18 +12,14 @@ target_link_libraries(trep_mcap PUBLIC PkgConfig::TREP_ZSTD PkgConfig::TREP_LZ4 
 add_executable(trep_mcap_bench bench/mcap_writer_bench.cpp)
 target_link_libraries(trep_mcap_bench PRIVATE trep_mcap trep_config)
 
-# The recorder process (DDS -> MCAP) and trep-log (info, export, metrics, plot, recover).
-add_library(trep_log_lib STATIC src/log_tools.cpp)
-target_include_directories(trep_log_lib PUBLIC include)
-target_link_libraries(trep_log_lib PUBLIC trep_mcap trep_inspect trep_deploy_lib trep_controller_lib trep_trajectory_msg trep_model trep_idl
-                      trep_idl_text trep_config fastrtps fastcdr)
+# The recorder process (DDS -> MCAP); trep_log_export: a topic of a log as CSV (trep-log export).
+add_library(trep_log_export STATIC src/export.cpp)
+target_include_directories(trep_log_export PUBLIC include)
+target_link_libraries(trep_log_export PUBLIC trep_mcap trep_inspect trep_idl_text fmt::fmt)
 
 add_executable(trep_logger src/main.cpp src/recorder.cpp)
 target_include_directories(trep_logger PRIVATE include)
 target_link_libraries(trep_logger PRIVATE trep_mcap trep_dds trep_inspect trep_idl_text)
-
-add_executable(trep-log src/trep_log_main.cpp)
-target_link_libraries(trep-log PRIVATE trep_log_lib CLI11::CLI11)
 
 # trep_logger_flood_bench: the recorder process under a flood of samples; not a test.
 add_executable(trep_logger_flood_bench bench/recorder_flood_bench.cpp)

@@ -1,2 +1,3 @@
 # Floor 6: command-line tools over everything below.
 add_subdirectory(trep_topic)
+add_subdirectory(trep_log)

@@ -38,6 +38,12 @@ void add_common_options(CLI::App& app, CommonOptions& options) {
       ->check(CLI::IsMember(kLogLevels));
 }
 
+void add_peers_option(CLI::App& app, std::string& list) {
+  app.add_option("--peers", list,
+                 "the graph's processes whose readers of this process's topics (per the topic catalog) must match before "
+                 "its first sample, comma-separated participant names (default: " + (list.empty() ? std::string("none") : list) + ")");
+}
+
 int run_main(const std::string& name, const CommonOptions& options, const std::function<int()>& body) {
   try {
     log::init(name, options.log_level);

@@ -105,12 +105,47 @@ std::string default_qos_file() {
   return source_path("deploy/qos.xml");
 }
 
-void MatchCounter::update(int current_count) {
+void MatchCounter::update(int current_count, int change, const fdds::InstanceHandle_t& remote) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     count_ = current_count;
+    if (change > 0) {
+      remotes_.push_back(remote);
+    } else if (change < 0) {
+      const auto it = std::find(remotes_.begin(), remotes_.end(), remote);
+      if (it != remotes_.end()) remotes_.erase(it);
+    }
   }
   changed_.notify_all();
+}
+
+std::vector<fdds::InstanceHandle_t> MatchCounter::remotes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return remotes_;
+}
+
+std::vector<std::string> peers_not_matched(const topics::Topic& topic, const std::vector<std::string>& peers,
+                                           const std::vector<std::string>& matched) {
+  std::vector<std::string> missing;
+  for (const std::string& peer : peers)
+    if (topics::read_by(topic, peer) && std::find(matched.begin(), matched.end(), peer) == matched.end())
+      missing.push_back(peer);
+  return missing;
+}
+
+std::vector<std::string> parse_peers(const std::string& list, const std::string& what) {
+  std::vector<std::string> names;
+  std::size_t start = 0;
+  while (!list.empty() && start <= list.size()) {
+    const std::size_t end = std::min(list.find(',', start), list.size());
+    const std::string name = list.substr(start, end - start);
+    if (name.empty()) throw std::invalid_argument(what + ": an empty name in '" + list + "'");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw std::invalid_argument(what + ": '" + name + "' is listed twice");
+    names.push_back(name);
+    start = end + 1;
+  }
+  return names;
 }
 
 bool MatchCounter::wait_for(int at_least, std::chrono::milliseconds timeout) const {
@@ -168,6 +203,12 @@ std::chrono::steady_clock::time_point exit_acknowledgment_deadline(std::chrono::
 
 std::string Participant::participant_name_of(const fdds::InstanceHandle_t& writer) const {
   return discovery_->name_of(eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix);
+}
+
+std::vector<std::string> Participant::participant_names_of(const std::vector<fdds::InstanceHandle_t>& endpoints) const {
+  std::vector<std::string> names;
+  for (const fdds::InstanceHandle_t& e : endpoints) names.push_back(participant_name_of(e));
+  return names;
 }
 
 Participant::Participant(const std::string& name, const DdsOptions& options)

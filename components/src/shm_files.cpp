@@ -29,8 +29,9 @@ bool in_domain(int port, int domain) {
   return port >= first_port && port < first_port + 250;
 }
 
-// True if nobody holds the lock file: its owner is gone. A missing lock file counts as free.
-bool lock_is_free(const std::filesystem::path& lock_file) {
+}  // namespace
+
+bool lock_is_free(const std::string& lock_file) {
   const int fd = open(lock_file.c_str(), O_RDONLY);
   if (fd < 0) return true;
   const bool free = flock(fd, LOCK_EX | LOCK_NB) == 0;
@@ -38,6 +39,8 @@ bool lock_is_free(const std::filesystem::path& lock_file) {
   close(fd);
   return free;
 }
+
+namespace {
 
 std::size_t remove_files(const std::vector<std::filesystem::path>& files) {
   std::size_t removed = 0;

@@ -2,6 +2,8 @@
 
 #include <trepPubSubTypes.h>
 
+#include <algorithm>
+
 namespace trep::topics {
 
 namespace detail {
@@ -32,6 +34,23 @@ const Topic* find_by_type(const std::string& type_name) {
     if (type_name == t->type_name) return t;
   return nullptr;
 }
+
+namespace {
+// `list` is "a, b, c".
+bool listed(const char* list, const std::string& name) {
+  const std::string text = list;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = std::min(text.find(", ", start), text.size());
+    if (text.compare(start, end - start, name) == 0) return true;
+    start = end + 2;
+  }
+  return false;
+}
+}  // namespace
+
+bool read_by(const Topic& topic, const std::string& process) { return listed(topic.read_by, process); }
+bool written_by(const Topic& topic, const std::string& process) { return listed(topic.written_by, process); }
 
 const char* role_name(Role role) { return role == Role::Stream ? "stream" : "latched"; }
 

@@ -186,11 +186,22 @@ int ControllerNode::run_answering() {
   impl.lifecycle.report(LifecycleState::LIFECYCLE_READY, "waiting for the plant, its state and the plan");
   const auto timeout = std::chrono::milliseconds(std::llround(impl.options.start_timeout_s * 1000));
   // Bounded and Ctrl-C aware, as the plant's wait for the graph.
+  // Named, not only counted: a tool's reader (trep-topic) must not stand in for the logger's.
+  auto missing = [&] {
+    std::vector<std::string> out;
+    for (const auto& [topic, matched] :
+         {std::pair{&topics::kCommand, impl.command_writer.matched_participants()},
+          std::pair{&topics::kDiagnostics, impl.diagnostics_writer.matched_participants()},
+          std::pair{&topics::kBaseEstimate, impl.estimate_writer.matched_participants()}})
+      for (const std::string& peer : dds::peers_not_matched(*topic, impl.options.peers, matched))
+        out.push_back(fmt::format("{} on {}", peer, topic->name));
+    return out;
+  };
   const WaitOutcome matched = wait_until(
       [&] {
         return impl.command_writer.matched() >= impl.options.command_readers &&
                impl.diagnostics_writer.matched() >= impl.options.diagnostics_readers &&
-               impl.estimate_writer.matched() >= impl.options.estimate_readers;
+               impl.estimate_writer.matched() >= impl.options.estimate_readers && missing().empty();
       },
       timeout);
   if (matched == WaitOutcome::Shutdown) {
@@ -203,10 +214,11 @@ int ControllerNode::run_answering() {
     return 0;
   }
   if (matched == WaitOutcome::TimedOut)
-    throw std::runtime_error(fmt::format("{} of {} command readers and {} of {} diagnostics readers matched within {} s",
+    throw std::runtime_error(fmt::format("{} of {} command readers and {} of {} diagnostics readers matched within {} s{}",
                                          impl.command_writer.matched(), impl.options.command_readers,
                                          impl.diagnostics_writer.matched(), impl.options.diagnostics_readers,
-                                         impl.options.start_timeout_s));
+                                         impl.options.start_timeout_s,
+                                         missing().empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(missing(), ", "))));
   {
     std::lock_guard<std::mutex> lock(impl.mutex);
     impl.ready = true;

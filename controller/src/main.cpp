@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
                  "readers of trep/controller/base_estimate that must match before the first answer (default 0)")
       ->check(trep::integer_in(0, trep::kMaxReaders));
   double start_timeout_s = 30;
+  std::string peers;
+  trep::add_peers_option(app, peers);
   app.add_option("--command-readers", command_readers,
                  "readers of the command that must match before the first answer (default 1: the plant)")
       ->check(trep::integer_in(0, trep::kMaxReaders));
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
     options.diagnostics_readers = diagnostics_readers;
     options.estimate_readers = estimate_readers;
     options.start_timeout_s = start_timeout_s;
+    options.peers = trep::dds::parse_peers(peers, "--peers");
     // After every check, before the first DDS thread: they all inherit the policy.
     if (rt_priority > 0) trep::log_realtime(trep::enter_realtime(rt_priority), rt_priority);
     trep::controller::ControllerNode node(model.params, options, common.dds());

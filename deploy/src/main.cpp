@@ -8,6 +8,7 @@
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/pivs.hpp"
 #include "trep/deploy/launcher.hpp"
+#include "trep/experiment/runner.hpp"
 #include "trep/trajectory/trajectory.hpp"
 
 int main(int argc, char** argv) {
@@ -112,6 +113,6 @@ int main(int argc, char** argv) {
       config.graph = trep::dds::graph_from_env();
     }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
-    return trep::deploy::launch(config);
+    return trep::experiment::run_experiment(config);
   });
 }

@@ -9,6 +9,7 @@
 #include <set>
 #include <string>
 
+#include "trep/components/dds.hpp"
 #include "trep/components/topics.hpp"
 #include "trep/inspect/decode.hpp"
 
@@ -24,10 +25,10 @@ TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
     EXPECT_EQ(support->getName(), std::string(t->type_name)) << t->name;
     EXPECT_TRUE(inspect::compiled_type(t->type_name)) << t->type_name;
     const bool stream = t->role == topics::Role::Stream;
-    EXPECT_EQ(std::string(t->writer_profile), stream ? dds::kStreamWriterProfile : dds::kLatchedWriterProfile) << t->name;
+    EXPECT_EQ(std::string(t->writer_profile), stream ? trep::dds::kStreamWriterProfile : trep::dds::kLatchedWriterProfile) << t->name;
     // One writer per process on trep/lifecycle: its readers keep every writer's sample.
-    const char* latched_reader = t == &topics::kLifecycle ? dds::kStatusReaderProfile : dds::kLatchedReaderProfile;
-    EXPECT_EQ(std::string(t->reader_profile), stream ? dds::kStreamReaderProfile : latched_reader) << t->name;
+    const char* latched_reader = t == &topics::kLifecycle ? trep::dds::kStatusReaderProfile : trep::dds::kLatchedReaderProfile;
+    EXPECT_EQ(std::string(t->reader_profile), stream ? trep::dds::kStreamReaderProfile : latched_reader) << t->name;
     EXPECT_EQ(topics::find(t->name), t);
   }
   EXPECT_EQ(topics::find("trep/nothing"), nullptr);
@@ -35,7 +36,18 @@ TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
   EXPECT_TRUE(topics::kCommand.moves_robot);
   EXPECT_TRUE(topics::kPlantState.moves_robot);
   EXPECT_FALSE(topics::kBridgeEstop.moves_robot);
-  EXPECT_STREQ(dds::kPlantStateTopic, "trep/plant/state");  // the older names stay
+  EXPECT_STREQ(trep::dds::kPlantStateTopic, "trep/plant/state");  // the older names stay
+}
+
+TEST(TopicCatalog, ReadersAndWritersByProcessName) {
+  EXPECT_TRUE(topics::read_by(topics::kPlantState, "trep_controller"));
+  EXPECT_TRUE(topics::read_by(topics::kPlantState, "trep_logger"));  // the last of the list
+  EXPECT_FALSE(topics::read_by(topics::kPlantState, "trep_plant_sim"));
+  EXPECT_FALSE(topics::read_by(topics::kPlantState, "trep_"));  // whole names only
+  EXPECT_FALSE(topics::read_by(topics::kPlantState, ""));
+  EXPECT_TRUE(topics::written_by(topics::kPlantState, "trep_hw_bridge"));
+  EXPECT_TRUE(topics::read_by(topics::kDiagnostics, "trep_launch"));
+  EXPECT_FALSE(topics::written_by(topics::kCommand, "trep_logger"));
 }
 
 TEST(Inspect, YamlEncodesWhatTheGeneratedTypeDecodesAndBack) {
@@ -96,4 +108,26 @@ TEST(Inspect, BadFieldValuesNameTheMember) {
   const std::string described = inspect::describe_type(plan);
   EXPECT_NE(described.find("  segments: sequence<struct "), std::string::npos) << described;
   EXPECT_NE(described.find("{SEGMENT_HOLD, SEGMENT_LINE, SEGMENT_ARC}"), std::string::npos) << described;
+}
+
+TEST(Peers, OnlyTheCatalogsReadersOfATopicAreAwaitedByName) {
+  const std::vector<std::string> peers = {"trep_launch", "trep_trajectory", "trep_controller", "trep_plant_sim", "trep_logger"};
+  // The state's readers among the peers: controller, trajectory, logger; a tool's reader stands in for none.
+  EXPECT_EQ(trep::dds::peers_not_matched(topics::kPlantState, peers, {"trep_controller", "trep-topic", ""}),
+            (std::vector<std::string>{"trep_trajectory", "trep_logger"}));
+  EXPECT_TRUE(trep::dds::peers_not_matched(topics::kPlantState, peers, {"trep_logger", "trep_trajectory", "trep_controller"}).empty());
+  EXPECT_EQ(trep::dds::peers_not_matched(topics::kDiagnostics, peers, {"trep_logger"}), (std::vector<std::string>{"trep_launch"}));
+  EXPECT_TRUE(trep::dds::peers_not_matched(topics::kCommand, {}, {}).empty());
+}
+
+TEST(Peers, ListsParseAndBadOnesNameTheFlag) {
+  EXPECT_EQ(trep::dds::parse_peers("trep_logger,trep_launch", "--peers"), (std::vector<std::string>{"trep_logger", "trep_launch"}));
+  EXPECT_TRUE(trep::dds::parse_peers("", "--peers").empty());
+  try {
+    trep::dds::parse_peers("a,", "--peers");
+    FAIL() << "a trailing comma is an empty name";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "--peers: an empty name in 'a,'");
+  }
+  EXPECT_THROW(trep::dds::parse_peers("a,a", "--peers"), std::invalid_argument);
 }

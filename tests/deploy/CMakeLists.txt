@@ -1,1 +1,2 @@
-trep_add_test(test_metrics SOURCES test_metrics.cpp LIBS trep_deploy_lib)
+trep_add_test(test_metrics SOURCES test_metrics.cpp LIBS trep_experiment)
+trep_add_test(test_run_log SOURCES test_run_log.cpp LIBS trep_experiment trep_config)

@@ -16,7 +16,7 @@ trep_add_test(test_loopback_only SOURCES test_loopback_only.cpp LIBS trep_test_s
 add_dependencies(test_loopback_only ${graph_programs})
 # Runs alone: its SIGKILL test measures the recorder's flush timing, which other tests' load would blur.
 add_executable(test_logger test_logger.cpp)
-target_link_libraries(test_logger PRIVATE trep_test_support trep_log_lib trep_dds nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_link_libraries(test_logger PRIVATE trep_test_support trep_experiment trep_dds nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_logger PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_logger ${graph_programs} trep-log)
 gtest_discover_tests(test_logger PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
@@ -46,5 +46,5 @@ gtest_discover_tests(test_topic PROPERTIES LABELS integration RUN_SERIAL TRUE DI
 trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
 add_dependencies(test_fuzz ${graph_programs} trep-log)
 # Every process's lifecycle on trep/lifecycle, observed from outside.
-trep_add_test(test_lifecycle SOURCES test_lifecycle.cpp LIBS trep_test_support trep_dds LABEL integration)
+trep_add_test(test_lifecycle SOURCES test_lifecycle.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
 add_dependencies(test_lifecycle ${graph_programs} trep-topic)

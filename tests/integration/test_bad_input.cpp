@@ -33,7 +33,7 @@ void expect_one_line_error(const ProgramResult& r, const std::string& needle) {
 
 const std::vector<std::string> kPrograms = {"controller/trep_controller", "trajectory/trep_trajectory", "hw_bridge/trep_hw_bridge", "hw_bridge/trep_robot_emulator",
                                             "plant_sim/trep_plant_sim", "deploy/trep_launch",
-                                            "logger/trep_logger", "logger/trep-log", "tools/trep_topic/trep-topic"};
+                                            "logger/trep_logger", "tools/trep_log/trep-log", "tools/trep_topic/trep-topic"};
 
 }  // namespace
 
@@ -170,7 +170,7 @@ const std::string kGarbageNoNul("\xff\xfe\x80\x81{[: &*\x13\x7f]]", 14);
 std::vector<BadCase> bad_cases() {
   const std::string ctl = "controller/trep_controller", traj = "trajectory/trep_trajectory",
                     sim = "plant_sim/trep_plant_sim", launch = "deploy/trep_launch", logger = "logger/trep_logger",
-                    tlog = "logger/trep-log", bridge = "hw_bridge/trep_hw_bridge", emu = "hw_bridge/trep_robot_emulator";
+                    tlog = "tools/trep_log/trep-log", bridge = "hw_bridge/trep_hw_bridge", emu = "hw_bridge/trep_robot_emulator";
   auto model = [](const std::string& from, const std::string& to) {
     return std::vector<std::pair<std::string, std::string>>{{"m.yaml", model_with(from, to)}};
   };
@@ -193,6 +193,8 @@ std::vector<BadCase> bad_cases() {
       {{ctl, "--start-timeout", "1e30"}, {}, "--start-timeout: expected a finite number in (0, 600] s, got 1e30"},
       {{ctl, "--start-timeout", "nan"}, {}, "--start-timeout: expected a finite number"},
       {{ctl, "--command-readers", "-1"}, {}, "--command-readers: expected an integer in 0..64, got -1"},
+      {{ctl, "--peers", "trep_logger,,trep_launch"}, {}, "--peers: an empty name in 'trep_logger,,trep_launch'"},
+      {{sim, "--peers", "trep_logger,trep_logger"}, {}, "--peers: 'trep_logger' is listed twice"},
       {{ctl, "--rt-priority", "abc"}, {}, "--rt-priority: expected an integer"},
       {{sim, "--duration", "nan"}, {}, "--duration: expected a finite number in (0, 86400] s, got nan"},
       {{sim, "--duration", "0"}, {}, "--duration: expected a finite number"},

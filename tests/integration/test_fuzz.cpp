@@ -284,7 +284,7 @@ TEST(WireFuzz, ControllerTrajectoryAndLoggerCountAndRejectGarbage) {
   EXPECT_EQ(count_before(trajectory_err, "non-finite states rejected"), static_cast<long>(states_before_plan.nonfinite));
 
   // trep-log: the log's garbage in one line, never a crash.
-  const ProgramResult metrics = run_program({binary("logger/trep-log"), "metrics", log_file});
+  const ProgramResult metrics = run_program({binary("tools/trep_log/trep-log"), "metrics", log_file});
   EXPECT_EQ(metrics.status, 2) << metrics.err;
   // Plus the undecodable plans the logger took (latched: a newer one may overwrite one before).
   const long recorded = count_before(metrics.err, "messages do not decode\n");
@@ -292,11 +292,11 @@ TEST(WireFuzz, ControllerTrajectoryAndLoggerCountAndRejectGarbage) {
   EXPECT_LE(recorded, static_cast<long>(recorded_undecodable.undecodable + plans_sent)) << metrics.err;
   EXPECT_EQ(metrics.err.rfind("trep-log: error: " + log_file + ": ", 0), 0u) << metrics.err;
   EXPECT_EQ(std::count(metrics.err.begin(), metrics.err.end(), '\n'), 1) << metrics.err;
-  const ProgramResult exported = run_program({binary("logger/trep-log"), "export", log_file, "--topic", state.topic});
+  const ProgramResult exported = run_program({binary("tools/trep_log/trep-log"), "export", log_file, "--topic", state.topic});
   EXPECT_EQ(exported.status, 2) << exported.err;
   EXPECT_NE(exported.err.find("does not decode as trep::PlantState"), std::string::npos) << exported.err;
   EXPECT_EQ(std::count(exported.err.begin(), exported.err.end(), '\n'), 1) << exported.err;
-  EXPECT_EQ(run_program({binary("logger/trep-log"), "info", log_file}).status, 0);
+  EXPECT_EQ(run_program({binary("tools/trep_log/trep-log"), "info", log_file}).status, 0);
   EXPECT_TRUE(processes_on_domain(domain).empty());
 }
 
@@ -314,8 +314,9 @@ TEST(WireFuzz, PlantRejectsGarbageCommandsAndPlans) {
   const std::vector<FuzzTopic> topics = fuzz_topics();
   const FuzzTopic& command = topic_named(topics, trep::dds::kCommandTopic);
   const FuzzTopic& plan = topic_named(topics, trep::dds::kTrajectoryTopic);
+  // No graph peers: the test's participants stand in for them (the fake controller is named trep_controller).
   ChildProcess plant("plant", {binary("plant_sim/trep_plant_sim"), "--domain", std::to_string(domain), "--clock", "lockstep",
-                               "--command-timeout", "5"},
+                               "--command-timeout", "5", "--peers", ""},
                      {{"TREP_DOMAIN", std::to_string(domain)}}, dir.file("plant.out"), dir.file("plant.err"));
   // The plant obeys the commands of a participant named trep_controller only: this one.
   FuzzWriters fuzz(domain, trep::dds::kControllerParticipant, {command, plan});

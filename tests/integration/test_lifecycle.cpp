@@ -6,12 +6,15 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <atomic>
 #include <mutex>
 #include <thread>
 
 #include "../support/programs.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/lifecycle.hpp"
+#include "trep/components/temp_dir.hpp"
+#include "trep/experiment/run_log.hpp"
 
 using namespace trep::test_support;
 using namespace std::chrono_literals;
@@ -21,6 +24,7 @@ namespace {
 // One domain per test so parallel tests never cross-talk.
 constexpr int kDomainFailed = 96;
 constexpr int kDomainStopped = 97;
+constexpr int kDomainPeers = 98;
 
 // Every status of the graph in arrival order.
 class StatusLog {
@@ -131,4 +135,53 @@ TEST(Lifecycle, AProcessStoppedWhileWaitingEndsInFinishedAndALateReaderSeesIt) {
   expect_lifecycle(log->states_of("trep_controller"), "ready", "finished");
   EXPECT_TRUE(other.of("trep_controller").empty());
   clean_shm_of_domain(kDomainStopped);
+}
+
+// A plant waits for the readers of its named peers (the supervisor's process table), not for a
+// count any reader can fill: a tool that joined first does not stand in for the logger, whose log
+// then holds the run from its first state.
+TEST(Lifecycle, ThePlantWaitsForItsNamedPeersNotForAnyReader) {
+  clean_shm_of_domain(kDomainPeers);
+  trep::TempDir dir;
+  StatusLog log(kDomainPeers, "lc98");
+  trep::dds::Participant tool("trep_topic", {kDomainPeers, source("deploy/qos.xml"), "lc98"});
+  std::atomic<int> tool_states{0};
+  trep::dds::Reader<trep::PlantState, trep::PlantStatePubSubType> tool_reader(
+      tool, trep::topics::kPlantState.name, trep::dds::kStreamBestEffortReaderProfile,
+      [&](const trep::PlantState&, const auto&) { ++tool_states; });
+  const std::string peers = "trep_trajectory,trep_controller,trep_plant_sim,trep_logger";
+  auto program = [&](const std::string& exe, std::vector<std::string> args) {
+    std::vector<std::string> argv = {binary(exe)};
+    for (const auto& f : common_flags(kDomainPeers, "lc98")) argv.push_back(f);
+    argv.insert(argv.end(), args.begin(), args.end());
+    return argv;
+  };
+  trep::ChildProcess trajectory("trajectory", program("trajectory/trep_trajectory", {}), {}, "", dir.file("trajectory.err"));
+  trep::ChildProcess controller("controller", program("controller/trep_controller", {"--peers", peers}), {}, "",
+                                dir.file("controller.err"));
+  // Three readers of the state match without the logger: the trajectory's, the controller's, the tool's.
+  trep::ChildProcess plant("plant", program("plant_sim/trep_plant_sim", {"--peers", peers, "--expect-readers", "3"}), {}, "",
+                           dir.file("plant.err"));
+  ASSERT_TRUE(log.wait_for("trep_plant_sim", trep::LifecycleState::LIFECYCLE_STARTING, 10s));
+  std::this_thread::sleep_for(2s);
+  const trep::ProcessStatus waiting = log.of("trep_plant_sim").back();
+  EXPECT_EQ(waiting.state(), trep::LifecycleState::LIFECYCLE_STARTING) << trep::lifecycle::describe(waiting);
+  EXPECT_NE(waiting.reason().find("trep_logger"), std::string::npos) << waiting.reason();
+  EXPECT_EQ(tool_states.load(), 0) << "no state may go out before the logger's reader matched";
+
+  const std::string log_file = dir.file("run.mcap");
+  trep::ChildProcess logger("logger", program("logger/trep_logger", {"--out", log_file}), {}, dir.file("logger.out"),
+                            dir.file("logger.err"));
+  const auto plant_status = plant.wait_for(60s);
+  ASSERT_TRUE(plant_status) << read_file(dir.file("plant.err"));
+  EXPECT_EQ(*plant_status, 0) << read_file(dir.file("plant.err"));
+  EXPECT_GT(tool_states.load(), 0);
+  controller.stop();
+  trajectory.stop();
+  EXPECT_EQ(logger.stop(), 0) << read_file(dir.file("logger.err"));
+  const trep::experiment::RunLog run = trep::experiment::load_run(log_file);
+  ASSERT_FALSE(run.states.empty());
+  EXPECT_EQ(run.states.front().seq(), 0u) << "the logger has the run from its first state";
+  EXPECT_EQ(run.states.size(), run.diagnostics.size());
+  clean_shm_of_domain(kDomainPeers);
 }

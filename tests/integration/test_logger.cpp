@@ -15,7 +15,8 @@
 
 #include "../support/programs.hpp"
 #include "trep/components/dds.hpp"
-#include "trep/logger/log_tools.hpp"
+#include "trep/experiment/run_log.hpp"
+#include "trep/logger/export.hpp"
 #include "trep/logger/mcap.hpp"
 
 using namespace trep::test_support;
@@ -132,7 +133,7 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   EXPECT_EQ(run.out.find("before the first"), std::string::npos) << run.out;
 
   std::map<std::string, std::multiset<std::uint64_t>> seqs;
-  const trep::logger::RunLog log = trep::logger::load_run(file);
+  const trep::experiment::RunLog log = trep::experiment::load_run(file);
   EXPECT_TRUE(log.info.complete);
   EXPECT_GT(log.info.chunks, 1u);
   for (const auto& s : log.states) seqs["state"].insert(s.seq());
@@ -157,7 +158,7 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
     EXPECT_EQ(c.message_encoding, "cdr");
   });
 
-  const ProgramResult metrics = run_program({binary("logger/trep-log"), "metrics", file});
+  const ProgramResult metrics = run_program({binary("tools/trep_log/trep-log"), "metrics", file});
   ASSERT_EQ(metrics.status, 0) << metrics.err;
   const json from_log = json::parse(metrics.out);
   const json from_run = json::parse(read_file(out.file("metrics.json")));
@@ -166,12 +167,12 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
                             "fig6d_det_jjt.png", "fig6e_tip_error.png", "fig6f_paths.png"})
     EXPECT_GT(std::filesystem::file_size(out.file(panel)), 10000u) << panel;
 
-  const ProgramResult info = run_program({binary("logger/trep-log"), "info", file});
+  const ProgramResult info = run_program({binary("tools/trep_log/trep-log"), "info", file});
   EXPECT_EQ(info.status, 0) << info.err;
   EXPECT_NE(info.out.find("complete:    yes"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("trep::ControllerDiagnostics"), std::string::npos) << info.out;
 
-  const ProgramResult csv = run_program({binary("logger/trep-log"), "export", file, "--topic", "trep/plant/state"});
+  const ProgramResult csv = run_program({binary("tools/trep_log/trep-log"), "export", file, "--topic", "trep/plant/state"});
   ASSERT_EQ(csv.status, 0) << csv.err;
   EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
             "log_time_ns,seq,stamp_s,q[0],q[1],q[2],dq[0],dq[1],dq[2],base_x_m,base_dx_m_s,base_ddx_m_s2,ddq[0],ddq[1],ddq[2],"
@@ -218,7 +219,7 @@ TEST(Logger, SurvivesSigkillUpToTheLastChunkAndRecovers) {
       std::chrono::duration<double>(killed_at.time_since_epoch()).count();
   EXPECT_LE(kill_s - last_log_ns * 1e-9, kMaxUnflushed_s) << "data lost before the kill";
 
-  const ProgramResult recovered = run_program({binary("logger/trep-log"), "recover", active});
+  const ProgramResult recovered = run_program({binary("tools/trep_log/trep-log"), "recover", active});
   ASSERT_EQ(recovered.status, 0) << recovered.err;
   const trep::mcap::FileInfo fixed = trep::mcap::read_file(out.file("pivs.mcap"));
   EXPECT_TRUE(fixed.complete);
@@ -234,7 +235,7 @@ TEST(Logger, TrepLogBadInputIsOneLineAndNonZero) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
   };
-  const std::string tool = binary("logger/trep-log");
+  const std::string tool = binary("tools/trep_log/trep-log");
   expect_error(run_program({tool, "info", dir.file("missing.mcap")}), "missing.mcap");
   write_file(dir.file("text.mcap"), "this is not an MCAP file at all\n");
   expect_error(run_program({tool, "info", dir.file("text.mcap")}), "text.mcap");

@@ -106,14 +106,14 @@ TEST(ScenarioGraph, RealtimeWatchdogStopsTheArmWhenTheControllerDies) {
     log_file = dir->file("run.mcap");
     run_and_kill_controller(*dir, log_file);
     if (HasFailure()) return;
-    const ProgramResult commands = run_program({binary("logger/trep-log"), "export", log_file, "--topic",
+    const ProgramResult commands = run_program({binary("tools/trep_log/trep-log"), "export", log_file, "--topic",
                                                 "trep/controller/command"});
     ASSERT_EQ(commands.status, 0) << commands.err;
     const Csv command_csv = parse_csv(commands.out);
     ASSERT_GT(command_csv.rows.size(), 500u) << "the controller ran for about a second";
     last_answered = static_cast<std::uint64_t>(command_csv.number(command_csv.rows.size() - 1, "seq"));
 
-    const ProgramResult states = run_program({binary("logger/trep-log"), "export", log_file, "--topic", "trep/plant/state"});
+    const ProgramResult states = run_program({binary("tools/trep_log/trep-log"), "export", log_file, "--topic", "trep/plant/state"});
     ASSERT_EQ(states.status, 0) << states.err;
     state_csv = parse_csv(states.out);
     ASSERT_EQ(state_csv.rows.size(), 4000u) << "the plant keeps stepping (and publishing) to the plan's end";

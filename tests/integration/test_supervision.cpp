@@ -16,6 +16,7 @@
 
 #include "../support/programs.hpp"
 #include "trep/components/dds.hpp"
+#include "trep/components/shm_files.hpp"
 
 using namespace trep::test_support;
 using namespace std::chrono_literals;
@@ -36,15 +37,6 @@ std::set<std::string> fast_dds_shm_files() {
   return names;
 }
 
-bool held_by_a_live_process(const std::string& lock_file) {
-  const int fd = open(("/dev/shm/" + lock_file).c_str(), O_RDONLY);
-  if (fd < 0) return false;
-  const bool held = flock(fd, LOCK_EX | LOCK_NB) != 0;
-  if (!held) flock(fd, LOCK_UN);
-  close(fd);
-  return held;
-}
-
 // What appeared since `baseline` and is a leak: files of `domain`'s ports, and segments whose
 // owner is dead (a live process's segment, e.g. another program's on this machine, is none).
 std::set<std::string> leaked_since(const std::set<std::string>& baseline, int domain) {
@@ -59,7 +51,7 @@ std::set<std::string> leaked_since(const std::set<std::string>& baseline, int do
     }
     const std::string segment = name.size() > 3 && name.compare(name.size() - 3, 3, "_el") == 0
                                     ? name.substr(0, name.size() - 3) : name;
-    if (!held_by_a_live_process(segment + "_el")) leaked.insert(name);
+    if (trep::lock_is_free("/dev/shm/" + segment + "_el")) leaked.insert(name);  // its owner is dead
   }
   return leaked;
 }

@@ -143,7 +143,7 @@ TEST(TrepTopic, ListInfoEchoHzOnARealTimeGraphAgreeWithTheLog) {
   // The run ends by itself; the log holds the same states, field for field.
   const auto status = run.launcher.wait_for(std::chrono::seconds(90));
   ASSERT_TRUE(status) << run.err();
-  const ProgramResult exported = run_program({binary("logger/trep-log"), "export", run.out.file("pivs.mcap"), "--topic", "trep/plant/state"});
+  const ProgramResult exported = run_program({binary("tools/trep_log/trep-log"), "export", run.out.file("pivs.mcap"), "--topic", "trep/plant/state"});
   ASSERT_EQ(exported.status, 0) << exported.err << run.err();
   const Csv logged = parse_csv(exported.out);
   ASSERT_EQ(std::vector<std::string>(logged.columns.begin() + 1, logged.columns.end()), echoed.columns);

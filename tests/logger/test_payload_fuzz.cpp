@@ -12,7 +12,8 @@
 #include "trep/components/dds.hpp"
 #include "trep/components/temp_dir.hpp"
 #include "trep/inspect/decode.hpp"
-#include "trep/logger/log_tools.hpp"
+#include "trep/experiment/run_log.hpp"
+#include "trep/logger/export.hpp"
 #include "trep/logger/mcap.hpp"
 
 using namespace trep::test_support;
@@ -154,7 +155,7 @@ TEST(PayloadFuzz, LoadRunCountsWhatDoesNotDecode) {
   }
   ASSERT_GT(undecodable, 0u);
   try {
-    trep::logger::load_run(path);
+    trep::experiment::load_run(path);
     FAIL() << "a log with garbage loaded";
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), path + ": " + std::to_string(undecodable) + " messages do not decode");
@@ -179,7 +180,7 @@ TEST(PayloadFuzz, LoadRunRefusesAnUnusablePlan) {
       writer.close();
     }
     try {
-      trep::logger::load_run(path);
+      trep::experiment::load_run(path);
       FAIL() << "an unusable plan loaded";
     } catch (const std::runtime_error& e) {
       EXPECT_EQ(std::string(e.what()).rfind(path + ": the recorded plan is unusable: trajectory plan 'fuzz'", 0), 0u)

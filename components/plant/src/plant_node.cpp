@@ -4,12 +4,14 @@
 #include <spdlog/spdlog.h>
 #include <trepPubSubTypes.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
 
+#include "trep/components/app.hpp"
 #include "trep/components/command_line.hpp"
 #include "trep/components/convert.hpp"
 #include "trep/components/lifecycle.hpp"
@@ -83,6 +85,7 @@ void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string&
   app.add_option("--expect-readers", options.expect_state_readers,
                  "state readers that must match before the first state (default 1)")
       ->check(integer_in(1, kMaxReaders));
+  add_peers_option(app, options.peers_flag);
   app.add_option("--start-timeout", options.start_timeout_s, "seconds to wait for the graph to match (default 30)")
       ->check(positive_up_to(kMaxStartTimeoutS, "s"));
   app.add_option("--command-timeout", driver.command_timeout_s,
@@ -107,6 +110,7 @@ void enter_realtime_scheduling(const PlantNodeOptions& options) {
 }
 
 void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock, double period_s) {
+  options.peers = dds::parse_peers(options.peers_flag, "--peers");
   options.driver.clock = parse_clock_mode(clock);
   options.driver.period_s = period_s;
 }
@@ -178,21 +182,33 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
         }
       });
 
-  spdlog::info("waiting for {} state reader(s) and a command writer", options.expect_state_readers);
-  lifecycle.report(LifecycleState::LIFECYCLE_STARTING,
-                   fmt::format("waiting for {} state reader(s) and a command writer", options.expect_state_readers));
+  const std::vector<std::string> state_readers = dds::peers_not_matched(topics::kPlantState, options.peers, {});
+  const std::string waiting_for = fmt::format("waiting for the state readers of {} (at least {}) and the controller's command writer",
+                                              state_readers.empty() ? std::string("no peer") : fmt::format("{}", fmt::join(state_readers, ", ")),
+                                              options.expect_state_readers);
+  spdlog::info("{}", waiting_for);
+  lifecycle.report(LifecycleState::LIFECYCLE_STARTING, waiting_for);
   const auto timeout = std::chrono::duration_cast<std::chrono::nanoseconds>(
       std::chrono::duration<double>(options.start_timeout_s));
+  // Named, not only counted: a tool's reader (trep-topic) must not stand in for the logger's.
+  auto missing = [&] {
+    std::vector<std::string> out = dds::peers_not_matched(topics::kPlantState, options.peers, state_writer.matched_participants());
+    const std::vector<std::string> writers = command_reader.matched_participants();
+    if (std::find(writers.begin(), writers.end(), dds::kControllerParticipant) == writers.end())
+      out.push_back(std::string(dds::kControllerParticipant) + "'s command writer");
+    return out;
+  };
   const WaitOutcome matched = wait_until(
-      [&] { return state_writer.matched() >= options.expect_state_readers && command_reader.matched() >= 1; }, timeout);
+      [&] { return state_writer.matched() >= options.expect_state_readers && missing().empty(); }, timeout);
   if (matched == WaitOutcome::Shutdown) {
     spdlog::info("interrupted while waiting for the graph");
     return 0;
   }
   if (matched == WaitOutcome::TimedOut)
-    throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s",
+    throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s{}",
                                          state_writer.matched(), options.expect_state_readers, dds::kPlantStateTopic,
-                                         command_reader.matched(), dds::kCommandTopic, options.start_timeout_s));
+                                         command_reader.matched(), dds::kCommandTopic, options.start_timeout_s,
+                                         missing().empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(missing(), ", "))));
   // Deactivated on every way out from here, a failed activation included (a robot stopped
   // mid-homing gets its stop, not its last homing rate).
   Activation activation(backend);

@@ -24,6 +24,11 @@ struct CommonOptions {
 
 void add_common_options(CLI::App& app, CommonOptions& options);
 
+// --peers NAME,...: the graph's other processes (participant names, e.g. trep_logger) whose readers
+// of this process's topics, as the topic catalog lists them, must match before its first sample.
+// The supervisor passes its process table; `list` holds the default. Parse with dds::parse_peers.
+void add_peers_option(CLI::App& app, std::string& list);
+
 // Names spdlog accepts for --log-level.
 extern const std::vector<std::string> kLogLevels;
 

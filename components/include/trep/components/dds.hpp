@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "trep/components/topics.hpp"  // topic names and QoS profile names
 
@@ -54,17 +55,20 @@ inline constexpr const char* kControllerParticipant = "trep_controller";
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
 
-// Counts matched endpoints and lets a thread wait for a number of them.
+// Counts matched endpoints (and remembers which) and lets a thread wait for a number of them.
 class MatchCounter {
  public:
-  void update(int current_count);
+  // From a matched status: the count now, and the remote endpoint that came (change > 0) or went.
+  void update(int current_count, int change, const eprosima::fastdds::dds::InstanceHandle_t& remote);
   int count() const { return count_.load(); }
   bool wait_for(int at_least, std::chrono::milliseconds timeout) const;
+  std::vector<eprosima::fastdds::dds::InstanceHandle_t> remotes() const;
 
  private:
   std::atomic<int> count_{0};
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;
+  std::vector<eprosima::fastdds::dds::InstanceHandle_t> remotes_;
 };
 
 class Participant {
@@ -91,6 +95,7 @@ class Participant {
   // The name the participant of `writer` (a sample's publication handle) announced in discovery;
   // "" if that participant is unknown (not discovered, or gone).
   std::string participant_name_of(const eprosima::fastdds::dds::InstanceHandle_t& writer) const;
+  std::vector<std::string> participant_names_of(const std::vector<eprosima::fastdds::dds::InstanceHandle_t>& endpoints) const;
 
  private:
   class Discovery;
@@ -117,6 +122,8 @@ class Writer : private eprosima::fastdds::dds::DataWriterListener {
 
   bool write(const Msg& sample) { return writer_->write(const_cast<Msg*>(&sample)); }
   int matched() const { return matches_.count(); }
+  // The participant names of the matched readers ("" for one not discovered yet).
+  std::vector<std::string> matched_participants() const { return participant_.participant_names_of(matches_.remotes()); }
   bool wait_for_readers(int at_least, std::chrono::milliseconds timeout) const {
     return matches_.wait_for(at_least, timeout);
   }
@@ -129,7 +136,7 @@ class Writer : private eprosima::fastdds::dds::DataWriterListener {
  private:
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
-    matches_.update(status.current_count);
+    matches_.update(status.current_count, status.current_count_change, status.last_subscription_handle);
   }
 
   Participant& participant_;
@@ -159,6 +166,14 @@ bool wait_for_acknowledgments(std::chrono::milliseconds budget, Writers&... writ
   ((all = writers.wait_for_acknowledgments(left()) && all), ...);
   return all;
 }
+
+// The graph's processes a process waits for before its first sample: `peers` (participant names,
+// e.g. the supervisor's process table) that the catalog lists as readers of `topic` and that no
+// matched reader (`matched`: their participant names) belongs to yet.
+std::vector<std::string> peers_not_matched(const topics::Topic& topic, const std::vector<std::string>& peers,
+                                           const std::vector<std::string>& matched);
+// "a,b,c" as names; throws std::invalid_argument naming `what` for an empty or repeated name.
+std::vector<std::string> parse_peers(const std::string& list, const std::string& what);
 
 // An exception out of a reader's callback: logged as one line naming the topic, counted, and the
 // process asked to stop (Shutdown::request), instead of escaping into Fast DDS's thread.
@@ -232,6 +247,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   Reader& operator=(const Reader&) = delete;
 
   int matched() const { return matches_.count(); }
+  // The participant names of the matched writers ("" for one not discovered yet).
+  std::vector<std::string> matched_participants() const { return participant_.participant_names_of(matches_.remotes()); }
   bool wait_for_writers(int at_least, std::chrono::milliseconds timeout) const {
     return matches_.wait_for(at_least, timeout);
   }
@@ -252,7 +269,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
-    matches_.update(status.current_count);
+    matches_.update(status.current_count, status.current_count_change, status.last_publication_handle);
   }
 
   Participant& participant_;

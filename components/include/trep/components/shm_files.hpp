@@ -12,6 +12,9 @@
 
 namespace trep {
 
+// True if nobody holds the lock file (flock): its owner is gone. A missing lock file counts as free.
+bool lock_is_free(const std::string& lock_file);
+
 // Paths of the SHM port files of `domain` (ports 7400 + 250 d ... + 249) and their semaphores.
 std::vector<std::string> shm_port_files(int domain);
 

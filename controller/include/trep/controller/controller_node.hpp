@@ -4,6 +4,8 @@
 // Inputs: trep/plant/state, trep/trajectory. Outputs: trep/controller/command, .../diagnostics.
 #include <memory>
 #include <string>
+#include <vector>
+#include <string>
 
 #include "trep/components/dds.hpp"
 #include "trep/controller/base_estimator.hpp"
@@ -20,6 +22,9 @@ struct ControllerNodeOptions {
   int command_readers = 1;
   int diagnostics_readers = 0;
   int estimate_readers = 0;
+  // The graph's processes whose readers of the command, diagnostics and estimate (per the topic
+  // catalog) must match before the first answer (--peers; the supervisor passes its process table).
+  std::vector<std::string> peers;
   double start_timeout_s = 30;
 };
 

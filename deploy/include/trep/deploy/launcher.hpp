@@ -1,13 +1,10 @@
 #pragma once
-// Launches the process graph (trajectory, controller, plant) for each configured run, waits until
-// every participant has matched before the plant starts, supervises the processes (one dying
-// stops the graph with its name and a non-zero exit), records state/command/diagnostics through
-// its own DDS participant and writes the per-law metrics.
+// The deploy config: which processes make the graph (the plant swapped at deploy time), where
+// they talk (domain, graph id, QoS), and the runs the experiment runner makes of it.
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "trep/deploy/metrics.hpp"
 
 namespace trep::deploy {
 
@@ -71,8 +68,5 @@ inline const std::string& run_clock(const LaunchConfig& config, const RunSpec& r
 
 // Reads and validates a deploy YAML; relative paths resolve against `root`. Throws ConfigError.
 LaunchConfig load_launch_config(const std::string& path, const std::string& root);
-
-// Runs every configured run; returns the process exit code (0 all good).
-int launch(const LaunchConfig& config);
 
 }  // namespace trep::deploy

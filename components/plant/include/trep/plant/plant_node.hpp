@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "trep/components/dds.hpp"
 #include "trep/plant/driver.hpp"
@@ -18,6 +19,10 @@ struct PlantNodeOptions {
   Source source = Source::Simulated;
   DriverOptions driver;
   int expect_state_readers = 1;   // matched before the first state goes out
+  // The graph's processes whose state readers (and the controller's command writer) must match
+  // before the first state goes out (--peers; the supervisor passes its process table).
+  std::vector<std::string> peers = {"trep_trajectory", "trep_controller"};
+  std::string peers_flag = "trep_trajectory,trep_controller";  // --peers as given, parsed by finish_plant_node_flags
   double start_timeout_s = 30;
   int rt_priority = 80;           // real time: SCHED_FIFO priority of every thread (0: normal scheduling)
   // Called once the run is over and the backend deactivated, before the DDS teardown (which is
@@ -34,7 +39,7 @@ int run_plant_node(Backend& backend, const model::ModelParams& params, const Pla
                    dds::Participant& participant);
 
 // The flags every plant process shares (--clock with `clock`'s value as default, --duration,
-// --expect-readers, --start-timeout, --command-timeout, --deadline-fraction, --watchdog-periods).
+// --expect-readers, --peers, --start-timeout, --command-timeout, --deadline-fraction, --watchdog-periods).
 void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string& clock);
 // After parsing: the clock mode and the period into `options` (the numbers were range-checked by
 // the flags' validators, command_line.hpp).

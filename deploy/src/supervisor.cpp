@@ -1,4 +1,4 @@
-#include "trep/deploy/launcher.hpp"
+#include "trep/deploy/supervisor.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -23,8 +23,6 @@
 #include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
-#include "trep/controller/friction_model.hpp"
-#include "trep/logger/log_tools.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant/plant_node.hpp"
 #include "trep/trajectory/plan_message.hpp"
@@ -37,11 +35,6 @@ using Clock = std::chrono::steady_clock;
 
 // The emulated robot's UDP port is this + 4 * domain, the bridge's one more (below the ephemeral range).
 constexpr int kEmulatorPortBase = 31000;
-
-class RunInterrupted : public std::runtime_error {
- public:
-  RunInterrupted() : std::runtime_error("interrupted") {}
-};
 
 // The launcher's own view of the run. It reads only the diagnostics (they carry the state's base
 // deflection and the command's torque), so the graph pays one extra delivery per period, not three,
@@ -75,11 +68,11 @@ class Monitor {
   // The samples of the plan's periods (plan time >= 0), in seq order. `exact`: one per period of
   // the plan; else (a real-time robot, whose bridge answers only the newest packet when it falls
   // behind) at most that many, without gaps in seq.
-  std::vector<RunSample> samples(bool exact) const {
+  std::vector<ControllerDiagnostics> samples(bool exact) const {
     std::lock_guard<std::mutex> lock(mutex_);
     if (duplicates_ > 0) throw std::runtime_error(fmt::format("{} diagnostics arrived more than once", duplicates_));
     if (!plan_) throw std::runtime_error("no trajectory plan was received");
-    std::vector<RunSample> out;
+    std::vector<ControllerDiagnostics> out;
     out.reserve(periods_);
     std::optional<std::uint64_t> previous;
     for (const auto& [seq, d] : by_seq_) {
@@ -87,7 +80,7 @@ class Monitor {
       if (previous && seq != *previous + 1)
         throw std::runtime_error(fmt::format("the diagnostics of periods {}..{} are missing", *previous + 1, seq - 1));
       previous = seq;
-      out.push_back(logger::run_sample(d));
+      out.push_back(d);
     }
     if (exact ? out.size() != periods_ : (out.empty() || out.size() > periods_))
       throw std::runtime_error(fmt::format("{} diagnostics in the plan's {} periods", out.size(), periods_));
@@ -247,12 +240,9 @@ void supervise(double timeout_s, What what, Done done) {
   }
 }
 
-struct RunResult {
-  RunMetrics live;           // from the launcher's own subscription
-  std::string log_file;      // empty without the logger
-};
+}  // namespace
 
-RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
+GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
                    const std::string& friction_file) {
   // Last out: the ports a killed process of the graph held open, once the launcher's own are closed.
   struct PortSweep {
@@ -276,8 +266,18 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
 
   // The process table: one row per process, in start order.
   std::vector<ProcessRow> table;
-  RunResult result;
-  const int logger_readers = config.logger ? 1 : 0;
+  GraphRun result;
+  // The graph's DDS processes, the supervisor's own reader included: how many readers each writer
+  // must match before its process starts comes from this and the topic catalog.
+  const PlantProcess& plant = plant_process(config.plant);
+  const std::string plant_participant = std::filesystem::path(plant.executable).filename().string();
+  std::vector<std::string> participants = {"trep_launch", "trep_trajectory", dds::kControllerParticipant, plant_participant};
+  if (config.logger) participants.push_back("trep_logger");
+  const std::string peers = fmt::format("{}", fmt::join(participants, ","));
+  auto readers_of = [&](const topics::Topic& topic) {
+    return std::to_string(std::count_if(participants.begin(), participants.end(),
+                                        [&](const std::string& p) { return topics::read_by(topic, p); }));
+  };
   if (config.logger) {
     result.log_file = (std::filesystem::path(config.output_dir) / (run.name + ".mcap")).string();
     std::vector<std::string> args = {"--out", result.log_file};
@@ -290,8 +290,9 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
   table.push_back({"trajectory", "trep_trajectory", command("trajectory/trep_trajectory", trajectory_args)});
   std::vector<std::string> controller_args = {
-      "--law", run.law, "--command-readers", std::to_string(1 + logger_readers), "--diagnostics-readers",
-      std::to_string(1 + logger_readers), "--estimate-readers", std::to_string(logger_readers), "--start-timeout",
+      "--law", run.law, "--command-readers", readers_of(topics::kCommand), "--diagnostics-readers",
+      readers_of(topics::kDiagnostics), "--estimate-readers", readers_of(topics::kBaseEstimate), "--peers", peers,
+      "--start-timeout",
       fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   // The other half of a real-time loop: scheduled like the plant (one step below it).
@@ -300,10 +301,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
   table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args)});
 
-  // The controller, the trajectory (its first sample) and the logger read the state.
-  const int state_readers = 2 + logger_readers;
-  const PlantProcess& plant = plant_process(config.plant);
-  std::vector<std::string> plant_args = {"--clock", clock, "--expect-readers", std::to_string(state_readers),
+  std::vector<std::string> plant_args = {"--clock", clock, "--expect-readers", readers_of(topics::kPlantState), "--peers", peers,
                                          "--start-timeout", fmt::format("{}", config.start_timeout_s),
                                          "--rt-priority", std::to_string(config.rt_priority)};
   if (plant.hardware) {
@@ -329,9 +327,7 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
     if (!robot.empty()) plant_args.insert(plant_args.end(), {"--robot", robot});
     if (!bind.empty()) plant_args.insert(plant_args.end(), {"--bind", bind});
   }
-  // Its participant is named as its executable (trep_plant_sim, trep_hw_bridge).
-  table.push_back({plant.name, std::filesystem::path(plant.executable).filename().string(),
-                   command(plant.executable, plant_args), true, true});
+  table.push_back({plant.name, plant_participant, command(plant.executable, plant_args), true, true});
 
   // The supervisor only starts, watches and stops: the graph first, then, once every process of it
   // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.
@@ -363,105 +359,11 @@ RunResult run_once(const LaunchConfig& config, const model::TrepModel& model, co
             [&] { return monitor.complete() || (!exact && monitor.quiet_for(500ms)); });
   const std::vector<std::string> unclean = graph.stop_all(run.allow_safe_stop ? plant.name : "");
   if (!unclean.empty()) throw std::runtime_error(fmt::format("processes did not stop cleanly: {}", fmt::join(unclean, ", ")));
-  const std::vector<RunSample> samples = monitor.samples(exact);
-  spdlog::info("{}: {} periods in {:.2f} s wall{}", run.name, samples.size(), wall_s,
-               exact ? "" : " (the bridge answers only the newest packet when behind)");
-  result.live = compute_metrics(samples, monitor.motion_end_s());
+  result.diagnostics = monitor.samples(exact);
+  spdlog::info("{}: {} periods in {:.2f} s wall{}{}", run.name, result.diagnostics.size(), wall_s,
+               exact ? "" : " (the bridge answers only the newest packet when behind)", dds::undecodable_note());
+  result.motion_end_s = monitor.motion_end_s();
   return result;
-}
-
-// The friction model file a run's controller loads ("" for none), scaled into the output folder.
-std::string friction_file_for(const RunSpec& run, const std::string& identified_file, const std::string& output_dir) {
-  if (run.friction.empty()) return "";
-  const std::string source = run.friction == "identified" ? identified_file : run.friction;
-  if (run.friction_scale == 1.0) return source;
-  const controller::FrictionModel base = controller::load_friction_model(source);
-  const std::string scaled = (std::filesystem::path(output_dir) / ("friction_" + run.name + ".yaml")).string();
-  std::ofstream(scaled) << controller::friction_model_yaml(base.viscous_n_m_s_rad * run.friction_scale,
-                                                          fmt::format("{} scaled by {}", source, run.friction_scale));
-  return scaled;
-}
-
-void print_summary(const std::string& law, const RunMetrics& m) {
-  std::printf(
-      "%-14s max|x_b| %.3f mm | hold RMS x_b %.4f mm (max %.4f mm) | max tip error %.3f mm | final %.4f mm | "
-      "min det(JJ^T) %.3e m^4 at %.3f s | max|tau| [%.2f %.2f %.2f] N m\n",
-      law.c_str(), m.max_abs_base_x_m * 1e3, m.hold_rms_base_x_m * 1e3, m.hold_max_abs_base_x_m * 1e3,
-      m.max_tip_error_m * 1e3, m.final_tip_error_m * 1e3, m.min_det_jjt, m.t_min_det_jjt_s, m.max_abs_tau_nm[0],
-      m.max_abs_tau_nm[1], m.max_abs_tau_nm[2]);
-  if (m.safe_stop_t_s) std::printf("%-14s the plant held its safe stop from t = %.3f s\n", law.c_str(), *m.safe_stop_t_s);
-  if (m.late_periods) std::printf("%-14s %llu late periods (the previous command held)\n", law.c_str(),
-                                  static_cast<unsigned long long>(*m.late_periods));
-  std::fflush(stdout);
-}
-
-}  // namespace
-
-int launch(const LaunchConfig& config) {
-  const model::TrepModel model = model::load_model(config.model_file);
-  std::filesystem::create_directories(config.output_dir);
-  if (const std::size_t removed = remove_dead_ports(config.domain_id))
-    spdlog::info("removed {} shared-memory port files of domain {} that no live process holds", removed, config.domain_id);
-  std::vector<std::pair<std::string, RunMetrics>> results;
-  std::vector<logger::RunLog> logs;
-  const std::string identified_file = (std::filesystem::path(config.output_dir) / "friction.yaml").string();
-  for (const RunSpec& run : config.runs) {
-    spdlog::info("run '{}' ({}): domain {}, graph {}, clock {}, plant {}", run.name, run.law, config.domain_id,
-                 config.graph, run_clock(config, run), config.plant);
-    try {
-      const std::string friction = friction_file_for(run, identified_file, config.output_dir);
-      const RunResult r = run_once(config, model, run, friction);
-      RunMetrics metrics = r.live;
-      if (!r.log_file.empty()) {
-        // metrics.json comes from the log; it must agree with what the launcher saw live.
-        logs.push_back(logger::load_run(r.log_file));
-        metrics = logger::metrics_of(logs.back());
-        RunMetrics live = r.live;
-        live.late_periods = metrics.late_periods;  // only the log has the plant's states
-        if (metrics_json({{run.name, metrics}}) != metrics_json({{run.name, live}}))
-          throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
-        const std::optional<BaseEstimate>& e = logs.back().base_estimate;
-        if (e && e->valid())
-          std::printf("%s: base estimate %.4f Hz, damping ratio %.4f (K_b %.1f N/m, D_b %.3f N s/m; model %.4f Hz)\n",
-                      run.name.c_str(), e->natural_frequency_hz(), e->damping_ratio(), e->stiffness_n_m(),
-                      e->damping_n_s_m(),
-                      std::sqrt(model.params.base_stiffness_n_m / model.params.total_mass_kg()) / (2 * M_PI));
-        if (run.name == config.identify_friction_from) {
-          const logger::FrictionFit fit = logger::identify_friction(logs.back(), model.params);
-          std::ofstream(identified_file) << logger::friction_yaml(fit, r.log_file);
-          std::printf("friction identified from %s: [%.5f %.5f %.5f] N m s/rad -> %s\n", r.log_file.c_str(),
-                      fit.viscous_n_m_s_rad[0], fit.viscous_n_m_s_rad[1], fit.viscous_n_m_s_rad[2],
-                      identified_file.c_str());
-        }
-      }
-      results.emplace_back(run.name, metrics);
-    } catch (const RunInterrupted&) {
-      spdlog::warn("interrupted: the graph was stopped");
-      return 130;
-    } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("run '{}': {}", run.name, e.what()));
-    }
-    print_summary(run.name, results.back().second);
-  }
-  const std::string path = (std::filesystem::path(config.output_dir) / "metrics.json").string();
-  std::ofstream out(path);
-  out << metrics_json(results);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  std::printf("metrics written to %s\n", path.c_str());
-  std::vector<logger::RunLog> plotted;
-  for (std::size_t i = 0; i < logs.size(); ++i) {
-    const std::string& name = config.runs[i].name;
-    if (config.plot_runs.empty() || std::find(config.plot_runs.begin(), config.plot_runs.end(), name) != config.plot_runs.end())
-    {
-      plotted.push_back(logs[i]);
-      plotted.back().law = name;  // the legend names the run (variants of one law differ)
-    }
-  }
-  if (config.plots && !plotted.empty()) {
-    const std::vector<std::string> panels = logger::plot_runs(plotted, model.params, config.output_dir);
-    std::printf("Fig. 6 panels: %s\n", fmt::format("{}", fmt::join(panels, ", ")).c_str());
-  }
-  return 0;
 }
 
 }  // namespace trep::deploy

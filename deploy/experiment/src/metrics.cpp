@@ -1,4 +1,4 @@
-#include "trep/deploy/metrics.hpp"
+#include "trep/experiment/metrics.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -7,7 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace trep::deploy {
+namespace trep::experiment {
 
 RunMetrics compute_metrics(const std::vector<RunSample>& samples, double motion_end_s) {
   if (samples.empty()) throw std::invalid_argument("no samples to compute metrics from");
@@ -61,4 +61,4 @@ std::string metrics_json(const std::vector<std::pair<std::string, RunMetrics>>& 
   return root.dump(2) + "\n";
 }
 
-}  // namespace trep::deploy
+}  // namespace trep::experiment

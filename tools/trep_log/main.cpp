@@ -9,7 +9,8 @@
 
 #include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
-#include "trep/logger/log_tools.hpp"
+#include "trep/experiment/run_log.hpp"
+#include "trep/logger/export.hpp"
 
 namespace {
 
@@ -55,13 +56,13 @@ int info(const std::string& path) {
 }
 
 int metrics(const std::vector<std::string>& files, const std::string& out) {
-  std::vector<std::pair<std::string, deploy::RunMetrics>> runs;
+  std::vector<std::pair<std::string, experiment::RunMetrics>> runs;
   for (const std::string& f : files) {
-    const logger::RunLog run = logger::load_run(f);
+    const experiment::RunLog run = experiment::load_run(f);
     require_complete(f, run.info);
-    runs.emplace_back(run.law, logger::metrics_of(run));
+    runs.emplace_back(run.law, experiment::metrics_of(run));
   }
-  const std::string json = deploy::metrics_json(runs);
+  const std::string json = experiment::metrics_json(runs);
   if (out.empty()) {
     std::fputs(json.c_str(), stdout);
   } else {
@@ -120,22 +121,22 @@ int main(int argc, char** argv) {
     }
     if (*metrics_cmd) return metrics(files, out);
     if (*plot_cmd) {
-      std::vector<logger::RunLog> runs;
+      std::vector<experiment::RunLog> runs;
       for (const std::string& f : files) {
-        runs.push_back(logger::load_run(f));
+        runs.push_back(experiment::load_run(f));
         require_complete(f, runs.back().info);
       }
       const std::string dir = !out.empty() ? out : std::filesystem::path(files.front()).parent_path().string();
       const model::TrepModel model = model::load_model(model_file);
-      for (const std::string& png : logger::plot_runs(runs, model.params, dir.empty() ? "." : dir))
+      for (const std::string& png : experiment::plot_runs(runs, model.params, dir.empty() ? "." : dir))
         std::printf("%s\n", png.c_str());
       return 0;
     }
     if (*friction_cmd) {
-      const logger::RunLog run = logger::load_run(file);
+      const experiment::RunLog run = experiment::load_run(file);
       require_complete(file, run.info);
-      const logger::FrictionFit fit = logger::identify_friction(run, model::load_model(model_file).params);
-      const std::string text = logger::friction_yaml(fit, file);
+      const experiment::FrictionFit fit = experiment::identify_friction(run, model::load_model(model_file).params);
+      const std::string text = experiment::friction_yaml(fit, file);
       if (out.empty()) {
         std::fputs(text.c_str(), stdout);
       } else {

@@ -5,7 +5,8 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "trep/components/temp_dir.hpp"
-#include "trep/logger/log_tools.hpp"
+#include "trep/experiment/run_log.hpp"
+#include "trep/logger/export.hpp"
 #include "trep/logger/mcap.hpp"
 #include "trep/logger/recorder.hpp"
 #include "trep/trajectory/plan_message.hpp"
@@ -50,7 +51,7 @@ std::string write_log(const trep::TempDir& dir, const std::vector<std::uint64_t>
 
 std::string load_error(const std::string& path) {
   try {
-    trep::logger::load_run(path);
+    trep::experiment::load_run(path);
   } catch (const std::exception& e) {
     return e.what();
   }

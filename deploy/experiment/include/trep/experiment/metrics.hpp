@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace trep::deploy {
+namespace trep::experiment {
 
 struct RunSample {
   double t_s = 0;
@@ -40,4 +40,4 @@ RunMetrics compute_metrics(const std::vector<RunSample>& samples, double motion_
 // {"law": {...}, ...} with every double printed to round-trip exactly.
 std::string metrics_json(const std::vector<std::pair<std::string, RunMetrics>>& runs);
 
-}  // namespace trep::deploy
+}  // namespace trep::experiment

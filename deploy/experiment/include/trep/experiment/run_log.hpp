@@ -1,22 +1,22 @@
 #pragma once
-// What trep-log does with a recorded run: decode it, compute the metrics, export CSV, plot Fig. 6.
+// A recorded run as the experiment reads it: decoded from its MCAP log, its metrics, the friction
+// identified from it, and the Fig. 6 panels of several runs.
 #include <trep.h>
 
 #include <optional>
-#include <ostream>
 #include <string>
 #include <vector>
 
-#include "trep/deploy/metrics.hpp"
+#include "trep/experiment/metrics.hpp"
 #include "trep/logger/mcap.hpp"
 #include "trep/model/model.hpp"
 #include "trep/trajectory/trajectory.hpp"
 
-namespace trep::logger {
+namespace trep::experiment {
 
 // The metrics sample of one period, from the controller's diagnostics (one place for the launcher's
 // live monitor and for the log).
-deploy::RunSample run_sample(const ControllerDiagnostics& d);
+RunSample run_sample(const ControllerDiagnostics& d);
 
 struct RunLog {
   std::string path;
@@ -32,7 +32,7 @@ struct RunLog {
 // Throws mcap::McapError / std::runtime_error with a one-line message naming the file.
 RunLog load_run(const std::string& path);
 // With `late_periods` from the plant's states when any period was late (a real-time run).
-deploy::RunMetrics metrics_of(const RunLog& run);
+RunMetrics metrics_of(const RunLog& run);
 
 // Joint viscous friction identified from a logged run: per period k, the arm rows of the EOM give
 // tau_applied(k-1) - H_m q''(k) - H_bm^T x_b''(k) - c_m(q, q') = D_m q'(k), fitted by least squares
@@ -47,12 +47,8 @@ FrictionFit identify_friction(const RunLog& run, const model::ModelParams& param
 // The friction model file trep_controller --friction loads.
 std::string friction_yaml(const FrictionFit& fit, const std::string& source);
 
-// CSV of one topic, a column per field (arrays as q[0], q[1], ...) decoded through the type's
-// XTypes description; throws std::invalid_argument naming the topics present if `topic` is not.
-void export_csv(const std::string& path, const std::string& topic, std::ostream& out);
-
 // The six Fig. 6 panels as PNG files (gnuplot, pngcairo) in `out_dir`, the runs overlaid.
 std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model::ModelParams& params,
                                    const std::string& out_dir);
 
-}  // namespace trep::logger
+}  // namespace trep::experiment

@@ -1,4 +1,5 @@
-#include "trep/logger/log_tools.hpp"
+#include "trep/experiment/run_log.hpp"
+
 #include "trep/logger/recorder.hpp"
 
 #include <fmt/format.h>
@@ -15,15 +16,13 @@
 
 #include "trep/components/process.hpp"
 #include "trep/components/temp_dir.hpp"
+#include "trep/components/topics.hpp"
 #include "trep/controller/friction_model.hpp"
 #include "trep/idl/idl_text.hpp"
 #include "trep/inspect/decode.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
-namespace trep::logger {
-
-using inspect::DynamicDecoder;
-using inspect::Field;
+namespace trep::experiment {
 
 namespace {
 
@@ -56,8 +55,8 @@ void require_unique_seqs(const std::vector<Msg>& sorted, const std::string& path
 
 }  // namespace
 
-deploy::RunSample run_sample(const ControllerDiagnostics& d) {
-  deploy::RunSample r;
+RunSample run_sample(const ControllerDiagnostics& d) {
+  RunSample r;
   r.t_s = d.plan_time_s();  // the metrics' windows are on the plan, wherever the plant's clock started
   r.base_x_m = d.base_x_m();
   r.tip_error_m = std::hypot(d.tip_error()[0], d.tip_error()[1]);
@@ -74,17 +73,17 @@ RunLog load_run(const std::string& path) {
   std::size_t undecodable = 0, plans = 0;
   run.info = mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
     bool ok = true;
-    if (c.topic == "trep/plant/state") {
+    if (c.topic == topics::kPlantState.name) {
       ok = decode_typed<PlantStatePubSubType>(m, run.states.emplace_back());
       if (!ok) run.states.pop_back();
-    } else if (c.topic == "trep/controller/diagnostics") {
+    } else if (c.topic == topics::kDiagnostics.name) {
       ok = decode_typed<ControllerDiagnosticsPubSubType>(m, run.diagnostics.emplace_back());
       if (!ok) run.diagnostics.pop_back();
-    } else if (c.topic == "trep/controller/base_estimate") {
+    } else if (c.topic == topics::kBaseEstimate.name) {
       BaseEstimate e;
       ok = decode_typed<BaseEstimatePubSubType>(m, e);
       if (ok && (!run.base_estimate || e.seq() >= run.base_estimate->seq())) run.base_estimate = e;
-    } else if (c.topic == "trep/trajectory") {
+    } else if (c.topic == topics::kTrajectory.name) {
       TrajectoryPlan msg;
       ok = decode_typed<TrajectoryPlanPubSubType>(m, msg);
       if (ok) {
@@ -102,9 +101,9 @@ RunLog load_run(const std::string& path) {
   // A log of one graph: one writer of each topic the metrics read, and each seq once (a mixed log
   // has neither). Commands are not read: a stray command writer is the plant's to ignore.
   for (const auto& [name, sources] : run.info.metadata) {
-    if (name != kSourcesMetadata) continue;
-    for (const char* topic : {"trep/plant/state", "trep/controller/diagnostics", "trep/trajectory",
-                              "trep/controller/base_estimate"}) {
+    if (name != logger::kSourcesMetadata) continue;
+    for (const char* topic : {topics::kPlantState.name, topics::kDiagnostics.name, topics::kTrajectory.name,
+                              topics::kBaseEstimate.name}) {
       const auto it = sources.find(topic);
       if (it != sources.end() && it->second != "0" && it->second != "1")
         throw std::runtime_error(fmt::format("{}: {} had {} writers: the log mixes several graphs", path, topic, it->second));
@@ -114,8 +113,8 @@ RunLog load_run(const std::string& path) {
   if (run.diagnostics.empty()) throw std::runtime_error(fmt::format("{}: no controller diagnostics recorded", path));
   sort_by_seq(run.states);
   sort_by_seq(run.diagnostics);
-  require_unique_seqs(run.states, path, "trep/plant/state");
-  require_unique_seqs(run.diagnostics, path, "trep/controller/diagnostics");
+  require_unique_seqs(run.states, path, topics::kPlantState.name);
+  require_unique_seqs(run.diagnostics, path, topics::kDiagnostics.name);
   run.law = run.diagnostics.front().law();
   if (run.plan && !run.plan->segments.empty()) {
     run.motion_end_s = run.plan->motion_end_s();
@@ -125,13 +124,13 @@ RunLog load_run(const std::string& path) {
   return run;
 }
 
-deploy::RunMetrics metrics_of(const RunLog& run) {
-  std::vector<deploy::RunSample> samples;
+RunMetrics metrics_of(const RunLog& run) {
+  std::vector<RunSample> samples;
   samples.reserve(run.diagnostics.size());
   // The plan's time span only: a real-time plant may have published states before the plan's origin.
   for (const ControllerDiagnostics& d : run.diagnostics)
     if (d.plan_time_s() >= 0) samples.push_back(run_sample(d));
-  deploy::RunMetrics m = deploy::compute_metrics(samples, run.motion_end_s);
+  RunMetrics m = compute_metrics(samples, run.motion_end_s);
   if (!run.states.empty() && run.states.back().late_commands() > 0) m.late_periods = run.states.back().late_commands();
   return m;
 }
@@ -169,61 +168,6 @@ std::string friction_yaml(const FrictionFit& fit, const std::string& source) {
   return controller::friction_model_yaml(
       fit.viscous_n_m_s_rad, fmt::format("Joint viscous friction identified from {} ({} periods; R^2 {:.4f} {:.4f} {:.4f})",
                                          source, fit.samples, fit.r_squared[0], fit.r_squared[1], fit.r_squared[2]));
-}
-
-void export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
-  // Two passes: the columns first (sequences may grow), then the rows.
-  std::vector<std::pair<std::uint64_t, std::vector<Field>>> rows;
-  std::unique_ptr<DynamicDecoder> decoder;
-  std::set<std::string> topics;
-  bool schema_differs = false;
-  mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
-    topics.insert(c.topic);
-    if (c.topic != topic) return;
-    if (!decoder) decoder = std::make_unique<DynamicDecoder>(c.metadata.count("dds_type") ? c.metadata.at("dds_type") : "");
-    rows.emplace_back(m.log_time_ns, std::vector<Field>{});
-    decoder->decode(m.data.data(), m.data.size(), rows.back().second);
-  });
-  const mcap::FileInfo info = mcap::read_file(path);
-  for (const mcap::Channel& c : info.channels) {
-    if (c.topic != topic) continue;
-    for (const mcap::Schema& s : info.schemas)
-      if (s.id == c.schema_id && s.data != idl::idl_text()) schema_differs = true;
-  }
-  if (topics.count(topic) == 0) {
-    std::string list;
-    for (const mcap::Channel& c : info.channels) list += (list.empty() ? "" : ", ") + c.topic;
-    throw std::invalid_argument(fmt::format("{}: no topic '{}' (topics: {})", path, topic, list.empty() ? "none" : list));
-  }
-  if (schema_differs)
-    std::fprintf(stderr, "trep-log: warning: the recorded IDL differs from this build's; decoded with this build's types\n");
-  std::vector<std::string> columns;
-  std::set<std::string> known;
-  for (const auto& row : rows)
-    for (const Field& f : row.second)
-      if (known.insert(f.name).second) columns.push_back(f.name);
-  out << "log_time_ns";
-  for (const std::string& c : columns) out << ',' << c;
-  out << '\n';
-  for (const auto& [log_time, fields] : rows) {
-    std::map<std::string, const std::string*> by_name;
-    for (const Field& f : fields) by_name[f.name] = &f.text;
-    out << log_time;
-    for (const std::string& c : columns) {
-      out << ',';
-      const auto it = by_name.find(c);
-      if (it == by_name.end()) continue;
-      const std::string& text = *it->second;
-      if (text.find_first_of(",\"\n") != std::string::npos) {
-        out << '"';
-        for (char ch : text) out << (ch == '"' ? std::string("\"\"") : std::string(1, ch));
-        out << '"';
-      } else {
-        out << text;
-      }
-    }
-    out << '\n';
-  }
 }
 
 namespace {
@@ -359,4 +303,4 @@ std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model:
   return written;
 }
 
-}  // namespace trep::logger
+}  // namespace trep::experiment

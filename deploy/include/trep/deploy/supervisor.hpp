@@ -1,0 +1,35 @@
+#pragma once
+// The supervisor: runs the graph of one run from a declarative process table. It starts the
+// graph's processes, waits until every one reports READY on trep/lifecycle, starts the plant,
+// watches them all (one that dies stops the graph, named with its last status), stops them in
+// parallel with a bounded grace and cleans what killed ones left in /dev/shm. It reads the
+// controller's diagnostics itself, so a run has its samples even without the logger.
+#include <trep.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "trep/deploy/launcher.hpp"
+#include "trep/model/model.hpp"
+
+namespace trep::deploy {
+
+// Ctrl-C (SIGINT/SIGTERM) during a run: the graph was stopped.
+class RunInterrupted : public std::runtime_error {
+ public:
+  RunInterrupted() : std::runtime_error("interrupted") {}
+};
+
+struct GraphRun {
+  std::vector<ControllerDiagnostics> diagnostics;  // the plan's periods (plan time >= 0), in seq order
+  double motion_end_s = 0;                         // the plan's final hold starts here
+  std::string log_file;                            // the run's MCAP log; empty without the logger
+};
+
+// One run of the graph; throws RunInterrupted, or std::runtime_error naming the process or the
+// wait that failed.
+GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
+                   const std::string& friction_file);
+
+}  // namespace trep::deploy

@@ -1,0 +1,76 @@
+#include "trep/logger/export.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <set>
+#include <stdexcept>
+#include <vector>
+
+#include "trep/idl/idl_text.hpp"
+#include "trep/inspect/decode.hpp"
+#include "trep/logger/mcap.hpp"
+
+namespace trep::logger {
+
+using inspect::DynamicDecoder;
+using inspect::Field;
+
+void export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
+  // Two passes: the columns first (sequences may grow), then the rows.
+  std::vector<std::pair<std::uint64_t, std::vector<Field>>> rows;
+  std::unique_ptr<DynamicDecoder> decoder;
+  std::set<std::string> topics;
+  bool schema_differs = false;
+  mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
+    topics.insert(c.topic);
+    if (c.topic != topic) return;
+    if (!decoder) decoder = std::make_unique<DynamicDecoder>(c.metadata.count("dds_type") ? c.metadata.at("dds_type") : "");
+    rows.emplace_back(m.log_time_ns, std::vector<Field>{});
+    decoder->decode(m.data.data(), m.data.size(), rows.back().second);
+  });
+  const mcap::FileInfo info = mcap::read_file(path);
+  for (const mcap::Channel& c : info.channels) {
+    if (c.topic != topic) continue;
+    for (const mcap::Schema& s : info.schemas)
+      if (s.id == c.schema_id && s.data != idl::idl_text()) schema_differs = true;
+  }
+  if (topics.count(topic) == 0) {
+    std::string list;
+    for (const mcap::Channel& c : info.channels) list += (list.empty() ? "" : ", ") + c.topic;
+    throw std::invalid_argument(fmt::format("{}: no topic '{}' (topics: {})", path, topic, list.empty() ? "none" : list));
+  }
+  if (schema_differs)
+    std::fprintf(stderr, "trep-log: warning: the recorded IDL differs from this build's; decoded with this build's types\n");
+  std::vector<std::string> columns;
+  std::set<std::string> known;
+  for (const auto& row : rows)
+    for (const Field& f : row.second)
+      if (known.insert(f.name).second) columns.push_back(f.name);
+  out << "log_time_ns";
+  for (const std::string& c : columns) out << ',' << c;
+  out << '\n';
+  for (const auto& [log_time, fields] : rows) {
+    std::map<std::string, const std::string*> by_name;
+    for (const Field& f : fields) by_name[f.name] = &f.text;
+    out << log_time;
+    for (const std::string& c : columns) {
+      out << ',';
+      const auto it = by_name.find(c);
+      if (it == by_name.end()) continue;
+      const std::string& text = *it->second;
+      if (text.find_first_of(",\"\n") != std::string::npos) {
+        out << '"';
+        for (char ch : text) out << (ch == '"' ? std::string("\"\"") : std::string(1, ch));
+        out << '"';
+      } else {
+        out << text;
+      }
+    }
+    out << '\n';
+  }
+}
+
+}  // namespace trep::logger
