@@ -48,3 +48,6 @@ add_dependencies(test_fuzz ${graph_programs} trep-log)
 # Every process's lifecycle on trep/lifecycle, observed from outside.
 trep_add_test(test_lifecycle SOURCES test_lifecycle.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
 add_dependencies(test_lifecycle ${graph_programs} trep-topic)
+# trep-log play against a real reader.
+trep_add_test(test_play SOURCES test_play.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
+add_dependencies(test_play ${graph_programs} trep-log)

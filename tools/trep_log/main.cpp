@@ -1,4 +1,4 @@
-// trep-log: inspect, export, measure, plot and recover MCAP files written by trep_logger.
+// trep-log: inspect, export, measure, plot, recover and replay MCAP files written by trep_logger.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -9,8 +9,10 @@
 
 #include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
+#include "trep/components/shutdown.hpp"
 #include "trep/experiment/run_log.hpp"
 #include "trep/logger/export.hpp"
+#include "play.hpp"
 
 namespace {
 
@@ -74,7 +76,8 @@ int metrics(const std::vector<std::string>& files, const std::string& out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"trep-log: inspect, export, measure, plot and recover TREP-R MCAP logs"};
+  Shutdown::install();
+  CLI::App app{"trep-log: inspect, export, measure, plot, recover and replay TREP-R MCAP logs"};
   app.require_subcommand(1);
 
   std::string file, topic, out, model_file = source_path("model/trep_r.yaml");
@@ -105,9 +108,32 @@ int main(int argc, char** argv) {
   recover_cmd->add_option("FILE", file, "truncated MCAP file")->required();
   recover_cmd->add_option("--out", out, "output (default: FILE without .active, or FILE.recovered.mcap)");
 
+  log_tool::PlayOptions play;
+  int play_domain = -1;
+  std::string play_qos;
+  auto* play_cmd = app.add_subcommand("play", "publish a log again with its original timing (graph 'replay' by default)");
+  play_cmd->add_option("FILE", play.file, "MCAP file")->required();
+  play_cmd->add_option("--rate", play.rate, "playback speed (default 1: as recorded; 2: twice as fast)")
+      ->check(trep::positive_up_to(1000));
+  play_cmd->add_option("--topics", play.topics, "only these topics, comma-separated (default: all)")->delimiter(',');
+  play_cmd->add_option("--domain", play_domain, "DDS domain id (default: $TREP_DOMAIN or 0)")->check(trep::integer_in(0, 232));
+  play_cmd->add_option("--graph", play.dds.graph,
+                       std::string("graph id whose partition receives the samples (default: ") + log_tool::kReplayGraph + ")")
+      ->check([](const std::string& g) { return trep::dds::graph_id_problem(g); });
+  play_cmd->add_option("--qos", play_qos, "Fast DDS QoS profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")->check(CLI::ExistingFile);
+  play_cmd->add_option("--wait", play.wait_for_readers_s, "seconds to wait for a reader of every topic before the first sample (default 2)")
+      ->check(trep::positive_up_to(600, "s"));
+  play_cmd->add_flag("--force", play.force, "replay trep/plant/state and trep/controller/command into a graph other than 'replay' too");
+  play.dds.graph = log_tool::kReplayGraph;
+
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep-log")) return *code;
   try {
     if (*info_cmd) return info(file);
+    if (*play_cmd) {
+      play.dds.domain_id = play_domain >= 0 ? play_domain : trep::dds::domain_from_env(0);
+      play.dds.qos_file = play_qos.empty() ? trep::dds::default_qos_file() : play_qos;
+      return log_tool::play(play);
+    }
     if (*export_cmd) {
       require_complete(file, mcap::read_file(file));
       if (out.empty()) {
