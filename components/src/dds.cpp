@@ -199,6 +199,9 @@ Participant::~Participant() {
 fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport& type) {
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
+  // Fast DDS 2.9's TypeInformation (PID 0x75) is not XTypes 1.3's, so other vendors (Cyclone) drop
+  // our endpoints: announce only the TypeObject (PID 0x72), from which trep-topic decodes.
+  type->auto_fill_type_information(false);
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
       participant_->find_type(type.get_type_name()).empty())
     throw std::runtime_error(fmt::format("cannot register type {}", type.get_type_name()));

@@ -505,6 +505,7 @@ int run_pub(const Options& o, const std::string& topic, const std::string& field
   // Every trep graph unless one is named: a publisher in partition "trep.*" matches them all.
   Observer observer(o.domain_id(), o.qos(), {o.graph.empty() ? std::string("trep.*") : trep::dds::graph_partition(o.graph)});
   fdds::TypeSupport support(t->make_type_support());
+  support->auto_fill_type_information(false);  // as every trep writer: Cyclone rejects Fast DDS 2.9's (components/src/dds.cpp)
   if (support.register_type(observer.participant()) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(fmt::format("cannot register type {}", t->type_name));
   fdds::Topic* dds_topic = observer.participant()->create_topic(topic, t->type_name, fdds::TOPIC_QOS_DEFAULT);
