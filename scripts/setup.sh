@@ -10,6 +10,7 @@ packages=(
   libzstd-dev liblz4-dev zlib1g-dev
   libgtest-dev libgmock-dev
   graphviz gnuplot-nox iproute2 procps rt-tests tshark
+  cyclonedds-dev cyclonedds-tools
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,81 @@
+// Interoperability with another DDS implementation: a Cyclone DDS reader, its type support generated
+// by idlc from our own idl/trep.idl, receives trep/plant/state from the real lockstep graph over UDP
+// on loopback and decodes every field of every sample exactly as our logger recorded it.
+#include <gtest/gtest.h>
+
+#include <iostream>
+#include <map>
+
+#include "../support/programs.hpp"
+
+using namespace trep::test_support;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr int kDomainCyclone = 140;
+const std::string kGraph = "cyclone140";
+
+}  // namespace
+
+TEST(Cyclone, ReaderDecodesThePlantStatesTheLoggerRecorded) {
+  const DomainShmGuard shm{kDomainCyclone};
+  TempDir dir;
+  // The scenario with a line then a 10 s hold: 12000 lockstep periods, ~3 s of wall time, so
+  // Cyclone's discovery (up to ~1 s on a loaded machine) misses only the start.
+  write_file(dir.file("hold.yaml"),
+             "name: hold\nsegments:\n  - line: {to: [-0.19, 0.31], duration_s: 2}\n  - hold: {duration_s: 10}\n");
+  std::string config = read_file(source("deploy/scenario.yaml"));
+  config.replace(config.find("trajectory:\n"), 12, "trajectory:\n  plan: " + dir.file("hold.yaml") + "\n");
+  write_file(dir.file("deploy.yaml"), config);
+  const std::string domain = std::to_string(kDomainCyclone);
+  // Started first: it discovers the graph as it starts; TREP_DOMAIN marks it for the leftover check.
+  trep::ChildProcess cyclone("cyclone_plant_state_reader",
+                             {binary("tests/integration/cyclone_plant_state_reader"), domain, "trep." + kGraph, "60"},
+                             {{"TREP_DOMAIN", domain}}, dir.file("cyclone.csv"), dir.file("cyclone.err"));
+  const ProgramResult run = run_program(
+      launcher_argv(dir.path(), kDomainCyclone,
+                    {"--law", "pivs", "--no-plots", "--qos", source("deploy/qos_udp.xml"), "--graph", kGraph},
+                    dir.file("deploy.yaml")),
+      {}, 300s);
+  const auto cyclone_status = cyclone.wait_for(30s);
+  const std::string cyclone_err = read_file(dir.file("cyclone.err"));
+  ASSERT_EQ(run.status, 0) << run.err;
+  ASSERT_TRUE(cyclone_status.has_value()) << "the Cyclone reader did not end with the graph\n" << cyclone_err;
+  ASSERT_EQ(*cyclone_status, 0) << cyclone_err;
+  // What Cyclone 0.10.2 printed while it rejected Fast DDS's TypeInformation.
+  EXPECT_EQ(cyclone_err.find("invalid"), std::string::npos) << cyclone_err;
+
+  const ProgramResult exported =
+      run_program({binary("logger/trep-log"), "export", dir.file("pivs.mcap"), "--topic", "trep/plant/state"});
+  ASSERT_EQ(exported.status, 0) << exported.err;
+  const Csv logged = parse_csv(exported.out);
+  const Csv received = parse_csv(read_file(dir.file("cyclone.csv")));
+  // The same columns as the log's (after its log time), so every field is compared.
+  ASSERT_EQ(std::vector<std::string>(logged.columns.begin() + 1, logged.columns.end()), received.columns);
+  std::map<std::string, std::vector<std::string>> log_by_seq;
+  for (const auto& row : logged.rows) log_by_seq[row.at(1)] = std::vector<std::string>(row.begin() + 1, row.end());
+
+  // Volatile: it gets what follows its match (measured: from seq 24..300, up to ~3400 under
+  // load), then, reliable, every state to the run's last, in order.
+  std::cout << cyclone_err;
+  ASSERT_GE(logged.rows.size(), 11900u) << "a 12 s run at 1 kHz";
+  ASSERT_GE(received.rows.size(), logged.rows.size() / 2) << cyclone_err;
+  EXPECT_GE(received.number(received.rows.size() - 1, "seq"), logged.number(logged.rows.size() - 1, "seq")) << cyclone_err;
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < received.rows.size(); ++i) {
+    const std::vector<std::string>& row = received.rows[i];
+    if (i > 0) {
+      ASSERT_EQ(received.number(i, "seq"), received.number(i - 1, "seq") + 1) << "row " << i;
+    }
+    const auto it = log_by_seq.find(row.at(0));
+    if (it == log_by_seq.end()) continue;  // the recorder missed it (it is checked elsewhere): nothing to compare
+    ASSERT_EQ(row, it->second) << "seq " << row.at(0);
+    ++compared;
+  }
+  EXPECT_GE(compared, received.rows.size() - received.rows.size() / 100) << "states of Cyclone's not in the log";
+  // Real motion, not zeros: the joints moved and the base deflected.
+  EXPECT_NE(received.number(received.rows.size() - 1, "q[0]"), received.number(0, "q[0]"));
+  EXPECT_NE(received.number(received.rows.size() / 2, "base_x_m"), 0.0);
+  EXPECT_TRUE(processes_on_domain(kDomainCyclone).empty());
+}
