@@ -21,13 +21,9 @@ const std::string kGraph = "cyclone140";
 TEST(Cyclone, ReaderDecodesThePlantStatesTheLoggerRecorded) {
   const DomainShmGuard shm{kDomainCyclone};
   TempDir dir;
-  // The scenario with a line then a 10 s hold: 12000 lockstep periods, ~3 s of wall time, so
-  // Cyclone's discovery (up to ~1 s on a loaded machine) misses only the start.
-  write_file(dir.file("hold.yaml"),
-             "name: hold\nsegments:\n  - line: {to: [-0.19, 0.31], duration_s: 2}\n  - hold: {duration_s: 10}\n");
-  std::string config = read_file(source("deploy/scenario.yaml"));
-  config.replace(config.find("trajectory:\n"), 12, "trajectory:\n  plan: " + dir.file("hold.yaml") + "\n");
-  write_file(dir.file("deploy.yaml"), config);
+  // A line then a 10 s hold: 12000 lockstep periods, ~3 s of wall time, so Cyclone's discovery
+  // (up to ~1 s on a loaded machine) misses only the start.
+  const std::string config = write_line_and_hold_config(dir, 10);
   const std::string domain = std::to_string(kDomainCyclone);
   // Started first: it discovers the graph as it starts; TREP_DOMAIN marks it for the leftover check.
   trep::ChildProcess cyclone("cyclone_plant_state_reader",
@@ -36,7 +32,7 @@ TEST(Cyclone, ReaderDecodesThePlantStatesTheLoggerRecorded) {
   const ProgramResult run = run_program(
       launcher_argv(dir.path(), kDomainCyclone,
                     {"--law", "pivs", "--no-plots", "--qos", source("deploy/qos_udp.xml"), "--graph", kGraph},
-                    dir.file("deploy.yaml")),
+                    config),
       {}, 300s);
   const auto cyclone_status = cyclone.wait_for(30s);
   const std::string cyclone_err = read_file(dir.file("cyclone.err"));

@@ -60,14 +60,8 @@ std::map<std::string, std::vector<std::string>> rows_by_seq(const Csv& csv, std:
 TEST(TrepTopic, ListInfoEchoHzOnARealTimeGraphAgreeWithTheLog) {
   const DomainShmGuard shm{kDomainGraph};
   TempDir dir;
-  // The scenario with a short line and a 20 s hold instead of the circle: time for every
-  // subcommand in one run (the line moves the joints enough for the friction fit after the run).
-  write_file(dir.file("hold.yaml"),
-             "name: hold\nsegments:\n  - line: {to: [-0.19, 0.31], duration_s: 2}\n  - hold: {duration_s: 20}\n");
-  std::string config = read_file(source("deploy/scenario.yaml"));
-  config.replace(config.find("trajectory:\n"), 12, "trajectory:\n  plan: " + dir.file("hold.yaml") + "\n");
-  write_file(dir.file("deploy.yaml"), config);
-  BackgroundLaunch run(kDomainGraph, {"--law", "pivs", "--clock", "realtime", "--no-plots"}, dir.file("deploy.yaml"));
+  // A short line and a 20 s hold instead of the circle: time for every subcommand in one run.
+  BackgroundLaunch run(kDomainGraph, {"--law", "pivs", "--clock", "realtime", "--no-plots"}, write_line_and_hold_config(dir, 20));
   const std::string graph = "launch-" + std::to_string(run.launcher.pid());
 
   // hz: in real time the plant's 1 kHz, within 10 %.

@@ -65,6 +65,15 @@ pid_t wait_for_process_with_env(const std::string& needle, const std::string& na
   return 0;
 }
 
+std::string write_line_and_hold_config(const TempDir& dir, int hold_s) {
+  write_file(dir.file("hold.yaml"), "name: hold\nsegments:\n  - line: {to: [-0.19, 0.31], duration_s: 2}\n  - hold: {duration_s: " +
+                                        std::to_string(hold_s) + "}\n");
+  std::string config = read_file(source("deploy/scenario.yaml"));
+  config.replace(config.find("trajectory:\n"), 12, "trajectory:\n  plan: " + dir.file("hold.yaml") + "\n");
+  write_file(dir.file("deploy.yaml"), config);
+  return dir.file("deploy.yaml");
+}
+
 ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags) {
   TempDir out;
   ScenarioRun run;

@@ -39,6 +39,10 @@ pid_t wait_for_process(int domain, const std::string& name);
 // The same among processes with `needle` (NAME=value) in their environment.
 pid_t wait_for_process_with_env(const std::string& needle, const std::string& name);
 
+// The repo's scenario config with a short line then a `hold_s` hold instead of the circle (the
+// line moves the joints enough for the friction fit), written into `dir`; returns its path.
+std::string write_line_and_hold_config(const TempDir& dir, int hold_s);
+
 // One run of the launcher with the repo's scenario config on `domain`, into a temp folder.
 struct ScenarioRun {
   ProgramResult result;
