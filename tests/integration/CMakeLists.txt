@@ -45,7 +45,7 @@ gtest_discover_tests(test_topic PROPERTIES LABELS integration RUN_SERIAL TRUE DI
 # The seeded fuzz of every topic's payload into the controller, trajectory, plant and logger.
 trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
 add_dependencies(test_fuzz ${graph_programs} trep-log)
-# Cyclone DDS reads our graph: a C reader whose type support idlc generates from our own IDL
+# Cyclone DDS reads our graph and trep-topic reads Cyclone: a C reader/writer whose type support idlc generates from our own IDL
 # (final: Fast DDS 2.9 writes plain XCDR1). Optional only where Cyclone is not installed
 # (scripts/setup.sh installs it).
 find_package(CycloneDDS CONFIG QUIET)
@@ -60,13 +60,13 @@ if(CycloneDDS_FOUND AND CYCLONE_IDLC)
     DEPENDS ${TREP_SOURCE_DIR}/idl/trep.idl
     COMMENT "idlc: generating Cyclone DDS trep types"
     VERBATIM)
-  add_executable(cyclone_plant_state_reader ../interop/cyclone_plant_state_reader.c ${cyclone_gen_dir}/trep.c)
-  target_include_directories(cyclone_plant_state_reader PRIVATE ${cyclone_gen_dir})
-  target_link_libraries(cyclone_plant_state_reader PRIVATE CycloneDDS::ddsc)
+  add_executable(cyclone_plant_state ../interop/cyclone_plant_state.c ${cyclone_gen_dir}/trep.c)
+  target_include_directories(cyclone_plant_state PRIVATE ${cyclone_gen_dir})
+  target_link_libraries(cyclone_plant_state PRIVATE CycloneDDS::ddsc)
   add_executable(test_cyclone test_cyclone.cpp)
-  target_link_libraries(test_cyclone PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
+  target_link_libraries(test_cyclone PRIVATE trep_test_support nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
   target_compile_definitions(test_cyclone PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  add_dependencies(test_cyclone ${graph_programs} trep-log cyclone_plant_state_reader)
+  add_dependencies(test_cyclone ${graph_programs} trep-log trep-topic cyclone_plant_state)
   gtest_discover_tests(test_cyclone PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 else()
   message(STATUS "Cyclone DDS (cyclonedds-dev, cyclonedds-tools) not found: test_cyclone is not built")

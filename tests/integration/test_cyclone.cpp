@@ -1,10 +1,13 @@
 // Interoperability with another DDS implementation: a Cyclone DDS reader, its type support generated
 // by idlc from our own idl/trep.idl, receives trep/plant/state from the real lockstep graph over UDP
-// on loopback and decodes every field of every sample exactly as our logger recorded it.
+// on loopback and decodes every field of every sample exactly as our logger recorded it; a Cyclone
+// writer's states reach `trep-topic echo`.
 #include <gtest/gtest.h>
 
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "../support/programs.hpp"
 
@@ -14,6 +17,7 @@ using namespace std::chrono_literals;
 namespace {
 
 constexpr int kDomainCyclone = 140;
+constexpr int kDomainCyclonePub = 141;
 const std::string kGraph = "cyclone140";
 
 }  // namespace
@@ -26,8 +30,8 @@ TEST(Cyclone, ReaderDecodesThePlantStatesTheLoggerRecorded) {
   const std::string config = write_line_and_hold_config(dir, 10);
   const std::string domain = std::to_string(kDomainCyclone);
   // Started first: it discovers the graph as it starts; TREP_DOMAIN marks it for the leftover check.
-  trep::ChildProcess cyclone("cyclone_plant_state_reader",
-                             {binary("tests/integration/cyclone_plant_state_reader"), domain, "trep." + kGraph, "60"},
+  trep::ChildProcess cyclone("cyclone_plant_state",
+                             {binary("tests/integration/cyclone_plant_state"), "read", domain, "trep." + kGraph, "60"},
                              {{"TREP_DOMAIN", domain}}, dir.file("cyclone.csv"), dir.file("cyclone.err"));
   const ProgramResult run = run_program(
       launcher_argv(dir.path(), kDomainCyclone,
@@ -74,4 +78,37 @@ TEST(Cyclone, ReaderDecodesThePlantStatesTheLoggerRecorded) {
   EXPECT_NE(received.number(received.rows.size() - 1, "q[0]"), received.number(0, "q[0]"));
   EXPECT_NE(received.number(received.rows.size() / 2, "base_x_m"), 0.0);
   EXPECT_TRUE(processes_on_domain(kDomainCyclone).empty());
+}
+
+TEST(Cyclone, WriterReachesTrepTopicEcho) {
+  const DomainShmGuard shm{kDomainCyclonePub};
+  TempDir dir;
+  const std::string domain = std::to_string(kDomainCyclonePub);
+  trep::ChildProcess cyclone("cyclone_plant_state",
+                             {binary("tests/integration/cyclone_plant_state"), "write", domain, "trep.cyclone141", "200", "30"},
+                             {{"TREP_DOMAIN", domain}}, dir.file("cyclone.out"), dir.file("cyclone.err"));
+  const ProgramResult echo =
+      run_program({binary("tools/trep_topic/trep-topic"), "echo", "trep/plant/state", "--domain", domain, "--graph",
+                   "cyclone141", "--qos", source("deploy/qos_udp.xml"), "--count", "5", "--json", "--timeout", "10"},
+                  {{"TREP_DOMAIN", domain}}, 60s);
+  cyclone.stop();
+  ASSERT_EQ(echo.status, 0) << echo.err << read_file(dir.file("cyclone.err"));
+  // Cyclone announces XTypes 1.3 type information, which Fast DDS 2.9 does not read: our compiled type.
+  EXPECT_NE(echo.err.find("decoding trep::PlantState with trep's compiled types"), std::string::npos) << echo.err;
+  std::istringstream lines(echo.out);
+  std::vector<nlohmann::json> states;
+  for (std::string line; std::getline(lines, line);) states.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(states.size(), 5u) << echo.out;
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const auto seq = states[i].at("seq").get<std::uint64_t>();
+    if (i > 0) {
+      EXPECT_EQ(seq, states[i - 1].at("seq").get<std::uint64_t>() + 1);
+    }
+    // The values the writer computes from seq, bit for bit.
+    EXPECT_EQ(states[i].at("stamp_s").get<double>(), static_cast<double>(seq) / 1000.0);
+    EXPECT_EQ(states[i].at("q"), nlohmann::json::array({static_cast<double>(seq) / 100.0, -0.5, 2e-3}));
+    EXPECT_EQ(states[i].at("source"), "PLANT_HARDWARE");
+    EXPECT_EQ(states[i].at("safe_stop"), false);
+  }
+  EXPECT_TRUE(processes_on_domain(kDomainCyclonePub).empty());
 }
