@@ -69,10 +69,10 @@ static void print_sample(const trep_PlantState* s) {
          s->safe_stop ? 1 : 0);
 }
 
-// Our stream topics are reliable and volatile (deploy/qos.xml): the same here.
-static dds_qos_t* stream_qos(void) {
+// Volatile and keep-all as our stream topics (deploy/qos.xml); their writers are reliable.
+static dds_qos_t* stream_qos(dds_reliability_kind_t reliability) {
   dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_reliability(qos, reliability, DDS_SECS(1));
   dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
   dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
   return qos;
@@ -84,7 +84,8 @@ static int read_states(dds_entity_t participant, dds_entity_t topic, const char*
   dds_qset_partition1(subscriber_qos, partition);
   const dds_entity_t subscriber = dds_create_subscriber(participant, subscriber_qos, NULL);
   dds_delete_qos(subscriber_qos);
-  dds_qos_t* reader_qos = stream_qos();
+  // Best-effort, as trep-topic: a reliable reader that stops acknowledging would stall a lockstep graph.
+  dds_qos_t* reader_qos = stream_qos(DDS_RELIABILITY_BEST_EFFORT);
   const dds_entity_t reader = subscriber < 0 ? subscriber : dds_create_reader(subscriber, topic, reader_qos, NULL);
   dds_delete_qos(reader_qos);
   if (reader < 0) {
@@ -133,8 +134,8 @@ static int read_states(dds_entity_t participant, dds_entity_t topic, const char*
             partition, domain, (unsigned)max_matched);
     return 1;
   }
-  fprintf(stderr, "cyclone reader: %llu samples, seq %llu..%llu, %u writers matched\n", received, first_seq, last_seq,
-          (unsigned)max_matched);
+  fprintf(stderr, "cyclone reader: %llu samples, seq %llu..%llu (%llu missed), %u writers matched\n", received, first_seq,
+          last_seq, last_seq - first_seq + 1 - received, (unsigned)max_matched);
   return 0;
 }
 
@@ -144,7 +145,7 @@ static int write_states(dds_entity_t participant, dds_entity_t topic, const char
   dds_qset_partition1(publisher_qos, partition);
   const dds_entity_t publisher = dds_create_publisher(participant, publisher_qos, NULL);
   dds_delete_qos(publisher_qos);
-  dds_qos_t* writer_qos = stream_qos();
+  dds_qos_t* writer_qos = stream_qos(DDS_RELIABILITY_RELIABLE);
   const dds_entity_t writer = publisher < 0 ? publisher : dds_create_writer(publisher, topic, writer_qos, NULL);
   dds_delete_qos(writer_qos);
   if (writer < 0) {
