@@ -42,9 +42,6 @@ target_link_libraries(test_topic PRIVATE trep_test_support trep_dds nlohmann_jso
 target_compile_definitions(test_topic PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_topic ${graph_programs} trep-log trep-topic)
 gtest_discover_tests(test_topic PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The seeded fuzz of every topic's payload into the controller, trajectory, plant and logger.
-trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
-add_dependencies(test_fuzz ${graph_programs} trep-log)
 # Cyclone DDS reads our graph and trep-topic reads Cyclone: a C reader/writer whose type support idlc generates from our own IDL
 # (final: Fast DDS 2.9 writes plain XCDR1). Optional only where Cyclone is not installed
 # (scripts/setup.sh installs it).
@@ -71,3 +68,6 @@ if(CycloneDDS_FOUND AND CYCLONE_IDLC)
 else()
   message(STATUS "Cyclone DDS (cyclonedds-dev, cyclonedds-tools) not found: test_cyclone is not built")
 endif()
+# The seeded fuzz of every topic's payload into the controller, trajectory, plant and logger.
+trep_add_test(test_fuzz SOURCES test_fuzz.cpp LIBS trep_test_support trep_fuzz_support trep_trajectory_msg trep_model LABEL integration)
+add_dependencies(test_fuzz ${graph_programs} trep-log)
