@@ -598,6 +598,7 @@ class Scanner {
       return;
     }
     const std::uint64_t summary_start = load_u64(footer + 9);
+    info.has_summary = summary_start != 0;
     const std::uint64_t summary_offset_start = load_u64(footer + 17);
     const std::uint32_t summary_crc = load_u32(footer + 25);
     const std::uint64_t base = data_end_end_;
@@ -667,6 +668,7 @@ class Scanner {
           break;
         }
         case op::Statistics: {
+          info.has_statistics = true;
           if (statistics) return note("more than one Statistics record");
           statistics = true;
           stat_messages = c.u64();
@@ -684,6 +686,7 @@ class Scanner {
           break;
         }
         case op::ChunkIndex: {
+          info.has_chunk_index = true;
           if (chunk_index_at >= chunks_.size()) return note("more Chunk Index records than chunks" + at(where));
           const ChunkSeen& k = chunks_[chunk_index_at++];
           const std::uint64_t start = c.u64(), end = c.u64(), offset = c.u64(), length = c.u64();
@@ -821,6 +824,7 @@ RecoverReport recover(const std::string& in, const std::string& out, const Write
   RecoverReport report;
   report.messages = writer->stats().messages;
   report.chunks = scan.info.chunks;
+  report.output_chunks = writer->stats().chunks;
   report.dropped_bytes = scan.corrupt_chunk_bytes;
   if (!scan.data_end_seen) report.dropped_bytes += scan.info.file_bytes - scan.info.valid_bytes;
   return report;

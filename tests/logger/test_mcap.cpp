@@ -538,6 +538,45 @@ TEST(Mcap, RecoverCanRewriteAFileInPlace) {
   for (std::size_t i = 0; i < w.messages.size(); ++i) expect_same_message(r.messages[i], w.messages[i], i);
 }
 
+// What a file holds is reported, not assumed: ours has a summary with statistics and a chunk index;
+// the same data section ended by a Footer without a summary (valid MCAP, e.g. another tool's) is
+// complete but not indexed; recover reports the input's and the output's chunks apart.
+TEST(Mcap, ReportsWhetherAFileHasASummaryAndAnIndex) {
+  TempDir dir("test_mcap");
+  const std::string path = dir.file("indexed.mcap");
+  const Written w = write_sample(path, options_for(mcap::Compression::Zstd, 1 << 20), kRoundTripMessages / 10);
+  const mcap::FileInfo indexed = mcap::read_file(path);
+  ASSERT_TRUE(indexed.complete) << indexed.error;
+  EXPECT_TRUE(indexed.has_summary);
+  EXPECT_TRUE(indexed.has_statistics);
+  EXPECT_TRUE(indexed.has_chunk_index);
+
+  std::vector<std::uint8_t> bytes = slurp(path);
+  std::size_t data_end_stop = 0;
+  for (const Rec& r : records_of(bytes))
+    if (r.op == 0x0f) data_end_stop = r.end();
+  ASSERT_NE(data_end_stop, 0u);
+  bytes.resize(data_end_stop);
+  const std::uint8_t footer[] = {0x02, 20, 0, 0, 0, 0, 0, 0, 0};  // Footer, length 20: summary_start, offsets, crc all 0
+  bytes.insert(bytes.end(), footer, footer + sizeof footer);
+  bytes.insert(bytes.end(), 20, 0);
+  bytes.insert(bytes.end(), kMagic, kMagic + sizeof kMagic);
+  const std::string bare = dir.file("bare.mcap");
+  spit(bare, bytes, bytes.size());
+  const mcap::FileInfo plain = mcap::read_file(bare);
+  EXPECT_TRUE(plain.complete) << plain.error;
+  EXPECT_FALSE(plain.has_summary);
+  EXPECT_FALSE(plain.has_chunk_index);
+  EXPECT_EQ(plain.messages, w.messages.size());
+
+  mcap::WriterOptions small = options_for(mcap::Compression::Zstd);
+  small.chunk_size_bytes = kSmallChunkBytes;
+  const mcap::RecoverReport report = mcap::recover(bare, dir.file("rechunked.mcap"), small);
+  EXPECT_EQ(report.chunks, indexed.chunks);
+  EXPECT_EQ(report.output_chunks, mcap::read_file(dir.file("rechunked.mcap")).chunks);
+  EXPECT_GT(report.output_chunks, report.chunks);
+}
+
 // Size bound: a chunk closes once its records reach chunk_size_bytes, so every chunk but the last
 // holds ceil(size / record) messages.
 TEST(Mcap, ChunkSizeBoundIsHonoured) {

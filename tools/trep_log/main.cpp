@@ -31,7 +31,16 @@ void require_complete(const std::string& path, const mcap::FileInfo& fi) {
 int info(const std::string& path) {
   const mcap::FileInfo fi = mcap::read_file(path);
   std::printf("file:        %s\n", path.c_str());
-  std::printf("complete:    %s\n", fi.complete ? "yes (summary, index and CRCs intact)"
+  std::string holds;
+  if (!fi.has_summary) {
+    holds = "no summary section: not indexed";
+  } else {
+    std::vector<std::string> parts = {"summary"};
+    if (fi.has_statistics) parts.push_back("statistics");
+    parts.push_back(fi.has_chunk_index ? "chunk index" : "no chunk index");
+    holds = fmt::format("{}", fmt::join(parts, ", "));
+  }
+  std::printf("complete:    %s\n", fi.complete ? fmt::format("yes (footer and CRCs intact; {})", holds).c_str()
                                               : "NO (truncated or damaged: run `trep-log recover`)");
   std::printf("compression: %s\n", fi.compression.empty() ? "none" : fi.compression.c_str());
   std::printf("chunks:      %llu\n", static_cast<unsigned long long>(fi.chunks));
@@ -178,9 +187,9 @@ int main(int argc, char** argv) {
                   : file + ".recovered.mcap";
       }
       const mcap::RecoverReport r = mcap::recover(file, out);
-      std::printf("recovered %llu messages in %llu chunks into %s (%llu bytes of the tail dropped)\n",
+      std::printf("recovered %llu messages from %llu whole chunks into %s (%llu chunks; %llu bytes of the input dropped)\n",
                   static_cast<unsigned long long>(r.messages), static_cast<unsigned long long>(r.chunks), out.c_str(),
-                  static_cast<unsigned long long>(r.dropped_bytes));
+                  static_cast<unsigned long long>(r.output_chunks), static_cast<unsigned long long>(r.dropped_bytes));
       return 0;
     }
   } catch (const std::exception& e) {

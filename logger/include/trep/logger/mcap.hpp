@@ -132,6 +132,8 @@ struct FileInfo {
   std::uint64_t corrupt_chunks = 0;  // chunks skipped (bad CRC, bad compressed data)
   std::uint64_t valid_bytes = 0;     // bytes up to the end of the last whole record (for truncated files)
   std::uint64_t file_bytes = 0;      // size of the file
+  // What the summary section holds (a valid file may have none): a reader can seek only with an index.
+  bool has_summary = false, has_statistics = false, has_chunk_index = false;
 };
 
 // Streams the data section record by record, checking every CRC; a truncated or corrupt tail
@@ -148,6 +150,7 @@ FileInfo read_file(const std::string& path, const std::function<void(const Chann
 struct RecoverReport {
   std::uint64_t messages = 0;       // messages copied
   std::uint64_t chunks = 0;         // whole chunks of `in` that were read
+  std::uint64_t output_chunks = 0;  // chunks of `out` (re-chunked with the writer's bounds)
   std::uint64_t dropped_bytes = 0;  // bytes of `in` not carried over: truncated tail and skipped chunks
 };
 RecoverReport recover(const std::string& in, const std::string& out, const WriterOptions& options = {});
