@@ -96,3 +96,17 @@ TEST(LoadRun, MetadataRecordsRoundTripAndSurviveRecover) {
   ASSERT_EQ(recovered.metadata.size(), 1u) << "recover keeps the metadata records";
   EXPECT_EQ(recovered.metadata[0], info.metadata[0]);
 }
+
+TEST(Plots, TickStepsAreOneTwoOrFiveTimesAPowerOfTenAndNeverCrowd) {
+  EXPECT_DOUBLE_EQ(trep::experiment::axis_tick_step(0.3, 6), 0.05);
+  EXPECT_DOUBLE_EQ(trep::experiment::axis_tick_step(0.3, 3), 0.1);
+  EXPECT_DOUBLE_EQ(trep::experiment::axis_tick_step(1.0, 5), 0.2);
+  EXPECT_DOUBLE_EQ(trep::experiment::axis_tick_step(0.02, 2), 0.01);
+  EXPECT_DOUBLE_EQ(trep::experiment::axis_tick_step(0.021, 2), 0.02);
+  for (const double range : {1e-4, 0.0137, 0.42, 3.0, 77.0})
+    for (int ticks = 1; ticks <= 9; ++ticks) {
+      const double step = trep::experiment::axis_tick_step(range, ticks);
+      EXPECT_LE(range / step, ticks * (1 + 1e-9)) << range << " " << ticks;
+      EXPECT_GT(range / step, ticks / 2.5 - 1e-9) << range << " " << ticks;  // not needlessly coarse
+    }
+}

@@ -200,8 +200,17 @@ struct Panel {
   bool log_y = false;
 };
 
+// The extent of panel (f)'s paths, over every run.
+struct PathBounds {
+  double x_min = INFINITY, x_max = -INFINITY, y_min = INFINITY, y_max = -INFINITY;
+  void add(double x, double y) {
+    x_min = std::min(x_min, x), x_max = std::max(x_max, x), y_min = std::min(y_min, y), y_max = std::max(y_max, y);
+  }
+};
+
 // One data file per run: t q1 q2 q3 qdd1 qdd2 qdd3 x_b det e_x e_y tip_x tip_y com_x com_y.
-std::string write_series(const RunLog& run, const model::ModelParams& params, const std::string& dir, std::size_t index) {
+std::string write_series(const RunLog& run, const model::ModelParams& params, const std::string& dir, std::size_t index,
+                         PathBounds& bounds) {
   const std::string file = fmt::format("{}/run{}.tsv", dir, index);
   std::ofstream out(file);
   std::map<std::uint64_t, const PlantState*> state_by_seq;
@@ -213,6 +222,8 @@ std::string write_series(const RunLog& run, const model::ModelParams& params, co
     const std::array<double, 3>& qdd = s.ddq();  // the plant's joint accelerations
     const model::Vec3 q(s.q()[0], s.q()[1], s.q()[2]);
     const model::Vec2 com = model::com_position(params, s.base_x_m(), q);
+    bounds.add(d.x()[0], d.x()[1]);
+    bounds.add(com.x(), com.y());
     out << fmt::format("{:.6f}\t{:.6f}\t{:.6f}\t{:.6f}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.6g}\t{:.8f}\t{:.8f}\t{:.8f}\t{:.8f}\n",
                        d.plan_time_s(), q[0] * kRadToDeg, q[1] * kRadToDeg, q[2] * kRadToDeg, qdd[0], qdd[1], qdd[2],
                        s.base_x_m() * 1e3, d.det_jjt(), d.tip_error()[0] * 1e3, d.tip_error()[1] * 1e3, d.x()[0],
@@ -223,6 +234,14 @@ std::string write_series(const RunLog& run, const model::ModelParams& params, co
 
 }  // namespace
 
+double axis_tick_step(double range, int max_ticks) {
+  const double raw = range / std::max(1, max_ticks);
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  for (const double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * decade >= raw * (1 - 1e-12)) return m * decade;
+  return 10 * decade;
+}
+
 std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model::ModelParams& params,
                                    const std::string& out_dir) {
   if (runs.empty()) throw std::invalid_argument("no runs to plot");
@@ -230,7 +249,17 @@ std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model:
   const TempDir tmp_dir("trep_plot");
   const std::string& tmp = tmp_dir.path();
   std::vector<std::string> data;
-  for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(write_series(runs[i], params, tmp, i));
+  PathBounds bounds;
+  for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(write_series(runs[i], params, tmp, i, bounds));
+  // Panel (f) keeps the paths' true aspect (size ratio -1), so a narrow path gets a narrow plot:
+  // its tick steps follow the pixels each axis gets (about 700 x 480 here, ~70 px a label).
+  std::string path_tics;
+  if (bounds.x_max > bounds.x_min && bounds.y_max > bounds.y_min) {
+    const double x_range = bounds.x_max - bounds.x_min, y_range = bounds.y_max - bounds.y_min;
+    const double x_px = std::min(700.0, 480.0 * x_range / y_range), y_px = std::min(480.0, 700.0 * y_range / x_range);
+    path_tics = fmt::format("set xtics {:.10g}\nset ytics {:.10g}\n", axis_tick_step(x_range, std::max(1, static_cast<int>(x_px / 70))),
+                            axis_tick_step(y_range, std::max(1, static_cast<int>(y_px / 35))));
+  }
 
   const std::vector<Panel> panels = {
       {"fig6a_joint_angles.png", "(a) Joint angles", "q [deg]"},
@@ -254,9 +283,9 @@ std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model:
       // The near-singular pass and the end of the circle.
       script += "set arrow from 1.25, graph 0 to 1.25, graph 1 nohead dt 3 lc rgb 'gray40'\n";
       script += "set arrow from 3.0, graph 0 to 3.0, graph 1 nohead dt 3 lc rgb 'gray40'\n";
-      script += "set size ratio 0\n";
+      script += "set size ratio 0\nset xtics autofreq\nset ytics autofreq\n";
     } else {
-      script += "set size ratio -1\n";
+      script += "set size ratio -1\n" + path_tics;
     }
     std::vector<std::string> plots;
     for (std::size_t i = 0; i < runs.size(); ++i) {

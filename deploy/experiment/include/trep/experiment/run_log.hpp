@@ -47,6 +47,10 @@ FrictionFit identify_friction(const RunLog& run, const model::ModelParams& param
 // The friction model file trep_controller --friction loads.
 std::string friction_yaml(const FrictionFit& fit, const std::string& source);
 
+// A 1, 2 or 5 times 10^k step that cuts `range` into at most `max_ticks` intervals (range > 0,
+// max_ticks >= 1), for axis tick labels that never crowd each other.
+double axis_tick_step(double range, int max_ticks);
+
 // The six Fig. 6 panels as PNG files (gnuplot, pngcairo) in `out_dir`, the runs overlaid.
 std::vector<std::string> plot_runs(const std::vector<RunLog>& runs, const model::ModelParams& params,
                                    const std::string& out_dir);
