@@ -278,9 +278,12 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
     return std::to_string(std::count_if(participants.begin(), participants.end(),
                                         [&](const std::string& p) { return topics::read_by(topic, p); }));
   };
+  const std::string& clock = run_clock(config, run);
   if (config.logger) {
     result.log_file = (std::filesystem::path(config.output_dir) / (run.name + ".mcap")).string();
-    std::vector<std::string> args = {"--out", result.log_file};
+    // A simulated lockstep run is logged on the plant's clock, so a viewer replays it at its pace.
+    std::vector<std::string> args = {"--out", result.log_file, "--clock",
+                                     clock == "lockstep" && !plant_process(config.plant).hardware ? "sim" : "wall"};
     if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
     // Started first and stopped last, so it records the whole run.
     table.push_back({"logger", "trep_logger", command("logger/trep_logger", args), false, false, true});
@@ -296,7 +299,6 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
       fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   // The other half of a real-time loop: scheduled like the plant (one step below it).
-  const std::string& clock = run_clock(config, run);
   if (clock == "realtime" && config.rt_priority > 0)
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
   table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args)});

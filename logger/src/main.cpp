@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
       ->check(trep::positive_up_to(60000, "ms"));
   app.add_option("--chunk-bytes", chunk_bytes, "close a chunk at this uncompressed size (default 1 MiB)")
       ->check(trep::integer_in(1024L, 1L << 30));
+  std::string clock = "wall";
+  app.add_option("--clock", clock, "log time: wall (receive time, default) or sim (the samples' plant time: a simulated lockstep run)")
+      ->check(CLI::IsMember({"wall", "sim"}));
   bool best_effort = false;
   app.add_flag("--best-effort", best_effort,
                "read the stream topics best-effort: a stalled logger does not hold the writers, but may miss samples (counted; overrides the config)");
@@ -42,6 +45,7 @@ int main(int argc, char** argv) {
     if (!compression.empty()) options.writer.compression = trep::mcap::parse_compression(compression);
     if (chunk_ms > 0) options.writer.chunk_duration_ns = static_cast<std::uint64_t>(chunk_ms * 1e6);
     if (best_effort) options.best_effort = true;
+    options.sim_clock = clock == "sim";
     if (chunk_bytes > 0) options.writer.chunk_size_bytes = static_cast<std::size_t>(chunk_bytes);
     return trep::logger::run_recorder(options, common.dds());
   });

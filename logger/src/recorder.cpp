@@ -10,6 +10,8 @@
 
 #include <map>
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -59,11 +61,38 @@ std::map<std::string, std::string> qos_metadata(const fdds::DataReaderQos& qos, 
 // Writes every sample of one topic into the shared MCAP writer, and counts what it missed from
 // the gaps in each writer's sequence numbers: that covers transport losses, a full history and
 // samples a writer dropped, in either reliability, and never counts a reliable repair.
+// The plant's clock as the samples carry it: the per-period types start {u64 seq, double
+// stamp_s}, which little-endian CDR puts at payload bytes 12..19 (after the 4-byte header).
+class SimClock {
+ public:
+  // Called under the writer mutex.
+  std::uint64_t log_time_ns(const std::vector<std::uint8_t>& payload, bool stamped) {
+    constexpr std::size_t kStampAt = 4 + 8;
+    if (stamped && payload.size() >= kStampAt + 8 && payload[1] == 0x01) {
+      double stamp_s = 0;
+      std::memcpy(&stamp_s, payload.data() + kStampAt, sizeof stamp_s);
+      // A garbage stamp (the fuzz sends some) keeps the clock where it is.
+      if (std::isfinite(stamp_s) && stamp_s >= 0 && stamp_s < 1e9) {
+        const auto ns = static_cast<std::uint64_t>(std::llround(stamp_s * 1e9));
+        newest_ns_ = std::max(newest_ns_, ns);
+        return ns;
+      }
+    }
+    return newest_ns_;
+  }
+
+ private:
+  std::uint64_t newest_ns_ = 0;
+};
+
 class TopicRecorder : public fdds::DataReaderListener {
  public:
   // `latched`: its writers keep only their newest sample, so earlier ones are not missed but replaced.
-  TopicRecorder(std::string topic, bool latched, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex)
-      : topic_(std::move(topic)), latched_(latched), channel_(channel), writer_(writer), writer_mutex_(writer_mutex) {}
+  // `sim_clock`: non-null for a log on the plant's clock; `stamped`: the type starts {seq, stamp_s}.
+  TopicRecorder(std::string topic, bool latched, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex,
+                SimClock* sim_clock, bool stamped)
+      : topic_(std::move(topic)), latched_(latched), channel_(channel), writer_(writer), writer_mutex_(writer_mutex),
+        sim_clock_(sim_clock), stamped_(stamped) {}
 
   void on_data_available(fdds::DataReader* reader) override {
     fdds::SampleInfo info;
@@ -72,8 +101,10 @@ class TopicRecorder : public fdds::DataReaderListener {
       const std::uint64_t received = to_ns(info.reception_timestamp);
       std::lock_guard<std::mutex> lock(writer_mutex_);
       count_sequence(info.sample_identity);
-      writer_.write(channel_, sequence_++, received != 0 ? received : wall_ns(), to_ns(info.source_timestamp),
-                    sample_.bytes.data(), sample_.bytes.size());
+      const std::uint64_t log_ns = sim_clock_ != nullptr ? sim_clock_->log_time_ns(sample_.bytes, stamped_)
+                                   : received != 0     ? received
+                                                       : wall_ns();
+      writer_.write(channel_, sequence_++, log_ns, to_ns(info.source_timestamp), sample_.bytes.data(), sample_.bytes.size());
     }
   }
 
@@ -102,6 +133,8 @@ class TopicRecorder : public fdds::DataReaderListener {
   const std::string topic_;
   const bool latched_;
   const std::uint16_t channel_;
+  SimClock* const sim_clock_;
+  const bool stamped_;
   mcap::Writer& writer_;
   std::mutex& writer_mutex_;
   RawSample sample_;
@@ -170,7 +203,9 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   // Which graph the log is of: a log holds one graph's samples (the partition sees to it).
   writer.add_metadata(kRecordingMetadata, {{"graph", dds_options.graph},
                                            {"dds_partition", dds::graph_partition(dds_options.graph)},
-                                           {"domain_id", std::to_string(dds_options.domain_id)}});
+                                           {"domain_id", std::to_string(dds_options.domain_id)},
+                                           {"clock", options.sim_clock ? "sim" : "wall"}});
+  SimClock sim_clock;
 
   dds::Participant participant("trep_logger", dds_options);
   // Its own participant: one participant holds one type support per type name, and this one's
@@ -191,7 +226,10 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
         schema->second, t.topic, "cdr", qos_metadata(participant.reader_qos(t.qos_profile), t.type_name, t.qos_profile));
     const topics::Topic* known = topics::find(t.topic);
     const bool latched = known != nullptr && known->role == topics::Role::Latched;
-    recorders.push_back(std::make_unique<TopicRecorder>(t.topic, latched, channel, writer, writer_mutex));
+    const bool stamped = t.type_name == topics::kPlantState.type_name || t.type_name == topics::kCommand.type_name ||
+                         t.type_name == topics::kDiagnostics.type_name || t.type_name == topics::kBaseEstimate.type_name;
+    recorders.push_back(std::make_unique<TopicRecorder>(t.topic, latched, channel, writer, writer_mutex,
+                                                        options.sim_clock ? &sim_clock : nullptr, stamped));
     fdds::DataReader* reader = participant.create_reader(t.topic, fdds::TypeSupport(new RawPubSubType(t.type_name)),
                                                          t.qos_profile, recorders.back().get());
     readers.push_back(reader);

@@ -6,6 +6,8 @@
 #include <trepPubSubTypes.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <future>
 #include <nlohmann/json.hpp>
@@ -18,6 +20,7 @@
 #include "trep/experiment/run_log.hpp"
 #include "trep/logger/export.hpp"
 #include "trep/logger/mcap.hpp"
+#include "trep/logger/recorder.hpp"
 
 using namespace trep::test_support;
 using nlohmann::json;
@@ -157,6 +160,25 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
     EXPECT_EQ(m.data[1], 0x01) << c.topic << ": CDR little-endian";
     EXPECT_EQ(c.message_encoding, "cdr");
   });
+  // A simulated lockstep run is logged on the plant's clock: each per-period sample at its
+  // stamp_s, the plan (published before the first state) at 0, so a viewer replays it at its pace.
+  bool sim_clock = false;
+  for (const auto& [name, entries] : log.info.metadata)
+    if (name == trep::logger::kRecordingMetadata && entries.count("clock")) sim_clock = entries.at("clock") == "sim";
+  EXPECT_TRUE(sim_clock);
+  EXPECT_EQ(log.info.end_time_ns - log.info.start_time_ns, 3'999'000'000u);
+  std::size_t stamped = 0;
+  trep::mcap::read_file(file, [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
+    if (c.topic == trep::topics::kTrajectory.name) EXPECT_EQ(m.log_time_ns, 0u);
+    if (c.topic != trep::topics::kPlantState.name && c.topic != trep::topics::kDiagnostics.name &&
+        c.topic != trep::topics::kCommand.name)
+      return;
+    double stamp_s = 0;
+    std::memcpy(&stamp_s, m.data.data() + 12, sizeof stamp_s);  // after the header and the seq
+    ASSERT_EQ(m.log_time_ns, static_cast<std::uint64_t>(std::llround(stamp_s * 1e9))) << c.topic;
+    ++stamped;
+  });
+  EXPECT_EQ(stamped, 3 * kSteps);
 
   const ProgramResult metrics = run_program({binary("tools/trep_log/trep-log"), "metrics", file});
   ASSERT_EQ(metrics.status, 0) << metrics.err;

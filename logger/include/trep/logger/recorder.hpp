@@ -2,8 +2,11 @@
 // The logger process: subscribes to every topic of the graph (and any trep/... topic named in its
 // config) and writes the serialized payloads as they arrived into one MCAP file per run.
 // Schema: encoding omgidl, name = scoped IDL struct name, data = the IDL text; message encoding cdr;
-// channel metadata: the reader's QoS; log time = receive time, publish time = source timestamp.
-// Metadata records: "trep.recording" (graph, dds_partition, domain_id) at the start, and
+// channel metadata: the reader's QoS; publish time = source timestamp; log time = receive time
+// (clock "wall"), or with clock "sim" (a simulated lockstep run, as rosbag2's use_sim_time) the
+// sample's plant time stamp_s, and for a sample without one the newest plant time recorded so far
+// (the plan, published before the first state, at 0).
+// Metadata records: "trep.recording" (graph, dds_partition, domain_id, clock) at the start, and
 // "trep.sources" (topic -> how many writers were recorded) at the end.
 #include <string>
 #include <vector>
@@ -29,6 +32,7 @@ struct RecorderOptions {
   // Stream topics read best-effort: the recorder never back-pressures a writer and costs less per
   // sample, but may miss samples (counted from the writers' sequence numbers). Reliable by default.
   bool best_effort = false;
+  bool sim_clock = false;    // log time from the samples' plant time (see above)
 };
 
 // Every topic of the catalog (trep/components/topics.hpp), read with its reader profile.
