@@ -106,6 +106,18 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
+    <!-- trep/lifecycle's writer: latched, and asynchronous, so a status report never blocks its process on a dead reader's port. -->
+    <data_writer profile_name="status_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
     <!-- A latched topic with one writer per process (trep/lifecycle): every writer's newest sample, none overwritten before it is taken. -->
     <data_reader profile_name="status_reader">
       <topic>

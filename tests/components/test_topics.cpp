@@ -25,7 +25,8 @@ TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
     EXPECT_EQ(support->getName(), std::string(t->type_name)) << t->name;
     EXPECT_TRUE(inspect::compiled_type(t->type_name)) << t->type_name;
     const bool stream = t->role == topics::Role::Stream;
-    EXPECT_EQ(std::string(t->writer_profile), stream ? trep::dds::kStreamWriterProfile : trep::dds::kLatchedWriterProfile) << t->name;
+    const char* latched_writer = t == &topics::kLifecycle ? trep::dds::kStatusWriterProfile : trep::dds::kLatchedWriterProfile;
+    EXPECT_EQ(std::string(t->writer_profile), stream ? trep::dds::kStreamWriterProfile : latched_writer) << t->name;
     // One writer per process on trep/lifecycle: its readers keep every writer's sample.
     const char* latched_reader = t == &topics::kLifecycle ? trep::dds::kStatusReaderProfile : trep::dds::kLatchedReaderProfile;
     EXPECT_EQ(std::string(t->reader_profile), stream ? trep::dds::kStreamReaderProfile : latched_reader) << t->name;

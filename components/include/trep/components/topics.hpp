@@ -20,6 +20,7 @@ inline constexpr const char* kStreamBestEffortReaderProfile = "stream_reader_bes
 inline constexpr const char* kLatchedWriterProfile = "latched_writer";
 inline constexpr const char* kLatchedReaderProfile = "latched_reader";
 inline constexpr const char* kStatusReaderProfile = "status_reader";  // latched, one writer per process: keep all
+inline constexpr const char* kStatusWriterProfile = "status_writer";  // latched, asynchronous
 }  // namespace dds
 
 namespace topics {
@@ -82,7 +83,7 @@ inline constexpr Topic kBridgeEstop{"trep/bridge/estop", "trep::EStop", Role::La
                                     "tools, trep_launch", "trep_hw_bridge, trep_logger",
                                     false, detail::make_estop};
 inline constexpr Topic kLifecycle{"trep/lifecycle", "trep::ProcessStatus", Role::Latched,
-                                  dds::kLatchedWriterProfile, dds::kStatusReaderProfile,
+                                  dds::kStatusWriterProfile, dds::kStatusReaderProfile,
                                   "every process of the graph", "trep_launch, trep_logger, tools",
                                   false, detail::make_process_status};
 
