@@ -9,6 +9,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -25,49 +27,21 @@
 #include "trep/components/process.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/components/temp_dir.hpp"
+#include "circle_plan.hpp"
+#include "cyclictest.hpp"
 
 namespace {
 
 using nlohmann::json;
 
-struct Percentiles {
-  double p50 = 0, p99 = 0, max = 0;
-  json to_json() const { return {{"p50", p50}, {"p99", p99}, {"max", max}}; }
-};
-
-// cyclictest's --histfile: "bin count" lines in microseconds, "# Max Latencies: N" for the exact maximum.
-std::optional<Percentiles> read_cyclictest_histogram(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::pair<long, long>> bins;
-  long total = 0, max_us = -1;
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("# Max Latencies:", 0) == 0) max_us = std::stol(line.substr(16));
-    if (line.empty() || line[0] == '#') continue;
-    long bin = 0, count = 0;
-    if (std::sscanf(line.c_str(), "%ld %ld", &bin, &count) == 2 && count > 0) {
-      bins.emplace_back(bin, count);
-      total += count;
-    }
-  }
-  if (total == 0 || max_us < 0) return std::nullopt;
-  auto percentile = [&](double p) {
-    const long rank = std::max<long>(1, static_cast<long>(std::ceil(p * static_cast<double>(total))));
-    long seen = 0;
-    for (const auto& [bin, count] : bins) {
-      seen += count;
-      if (seen >= rank) return static_cast<double>(bin);
-    }
-    return static_cast<double>(max_us);
-  };
-  return Percentiles{percentile(0.5), percentile(0.99), static_cast<double>(max_us)};
-}
+using trep::bench::Percentiles;
 
 // The newest trep/bridge/status of the run (latched: the final one arrives even after the bridge is
 // gone) and the plant's late count, read best-effort so that the bench never holds the bridge.
 class StatusWatcher {
  public:
-  explicit StatusWatcher(int domain)
-      : participant_("trep_bridge_bench", trep::dds::DdsOptions{domain, trep::dds::default_qos_file()}),
+  StatusWatcher(int domain, const std::string& graph)
+      : participant_("trep_bridge_bench", trep::dds::DdsOptions{domain, trep::dds::default_qos_file(), graph}),
         reader_(participant_, trep::dds::kBridgeStatusTopic, trep::dds::kLatchedReaderProfile,
                 [this](const trep::BridgeStatus& s, const auto&) {
                   std::lock_guard<std::mutex> lock(mutex_);
@@ -111,28 +85,23 @@ Result run_once(const std::string& bin_dir, int domain, double duration_s, int r
   Result r;
   r.scheduling = rt_priority > 0 ? fmt::format("SCHED_FIFO {}", rt_priority) : "normal";
   trep::TempDir dir("trep_bridge_bench");
-  // A long plan: full circles of the scenario's size one after the other.
-  std::string plan = "name: bench_circles\nsegments:\n";
-  const int circles = std::max(1, static_cast<int>(std::ceil(duration_s / 3.0)));
-  for (int i = 0; i < circles; ++i)
-    plan += "  - arc: {centre_offset: [-0.0696268178, -0.0072184656], sweep_deg: 360, duration_s: 3.0}\n";
-  plan += "  - hold: {duration_s: 1.0}\n";  // the metrics' hold window
-  std::ofstream(dir.file("plan.yaml")) << plan;
+  const trep::bench::CirclePlan plan = trep::bench::circle_plan(duration_s);
+  std::ofstream(dir.file("plan.yaml")) << plan.yaml;
   std::ofstream(dir.file("deploy.yaml")) << fmt::format(
       "model: model/trep_r.yaml\nqos: deploy/qos.xml\nclock: realtime\nrt_priority: {}\nplant: hw\n"
       "hw: {{emulator: true}}\noutput_dir: {}\ntrajectory: {{plan: {}}}\nlogger: {{enabled: false}}\nplots: false\n"
       "run_timeout_s: {}\nruns:\n  - law: pivs_velocity\n    allow_safe_stop: true\n",
       rt_priority, dir.path(), dir.file("plan.yaml"), duration_s * 3 + 60);
 
-  StatusWatcher status(domain);
+  // The launcher's graph is its own (a DDS partition): the watcher joins it by name.
+  const std::string graph = fmt::format("bridge-bench-{}-{}", getpid(), rt_priority);
+  StatusWatcher status(domain, graph);
   const long loops = static_cast<long>(duration_s * 1000);
-  trep::ChildProcess cyclictest("cyclictest",
-                                {"/usr/bin/cyclictest", "-m", "-q", "-p", "90", "-i", "1000", "-l", std::to_string(loops),
-                                 "-h", "20000", "--histfile=" + dir.file("cyclictest.txt")},
-                                {}, dir.file("cyclictest.out"), dir.file("cyclictest.err"));
+  trep::ChildProcess cyclictest("cyclictest", trep::bench::cyclictest_argv(loops, dir.file("cyclictest.txt")), {},
+                                dir.file("cyclictest.out"), dir.file("cyclictest.err"));
   trep::ChildProcess launch("trep_launch",
                             {bin_dir + "/deploy/trep_launch", "--config", dir.file("deploy.yaml"), "--bin-dir", bin_dir,
-                             "--domain", std::to_string(domain)},
+                             "--domain", std::to_string(domain), "--graph", graph},
                             {}, dir.file("launch.out"), dir.file("launch.err"));
   const auto launch_status = launch.wait_for(std::chrono::seconds(static_cast<long>(duration_s * 3 + 120)));
   const auto cyclic_status = cyclictest.wait_for(std::chrono::seconds(static_cast<long>(duration_s + 60)));
@@ -145,7 +114,7 @@ Result run_once(const std::string& bin_dir, int domain, double duration_s, int r
     r.error = "the run failed: " + text.substr(text.size() > 600 ? text.size() - 600 : 0);
     return r;
   }
-  const std::optional<Percentiles> cyclic = cyclic_status ? read_cyclictest_histogram(dir.file("cyclictest.txt"))
+  const std::optional<Percentiles> cyclic = cyclic_status ? trep::bench::read_cyclictest_histogram(dir.file("cyclictest.txt"))
                                                           : std::nullopt;
   const std::optional<trep::BridgeStatus> s = status.last();
   if (!cyclic || !s) {
@@ -162,7 +131,7 @@ Result run_once(const std::string& bin_dir, int domain, double duration_s, int r
   r.robot_watchdog_trips = s->watchdog_trips();
   r.final_state = s->reason();
   r.late_periods = status.late();
-  const double plan_periods = (circles * 3.0 + 1.0) * 1000;
+  const double plan_periods = plan.duration_s * 1000;
   r.late_fraction = static_cast<double>(r.late_periods) / plan_periods;
   r.target_met = r.jitter_us.p99 <= 2 * r.cyclictest_us.p99;
   r.ok = true;

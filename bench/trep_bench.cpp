@@ -1,23 +1,34 @@
-// trep_bench: the lockstep loop's time budget, part by part, next to the real graph.
-//   1. Fast DDS ping-pong of a PlantState between two processes (this binary, re-run with --echo)
-//   2. SimbodyPlant::step in the scenario's closed loop; step_velocity (joint rate servo) under
-//      the velocity law
-//   3. pivs_torque over the scenario's states, with a heap-allocation count
-//   4. the lockstep scenario through trep_launch (wall time per control step)
+// trep_bench: every performance figure of the stack in one run (issue 12), printed and, with
+// --json, written to a file. Each figure carries its target and a pass flag.
+//   - DDS ping-pong, listener to listener on both sides as the lockstep loop replies, with the
+//     graph's topics and QoS, reliable and best-effort; bare, and with a logger-role reader
+//   - the plant step (Simbody) and the control laws alone, with their heap allocations
+//   - the lockstep scenario through trep_launch, without and with the logger, timed by the
+//     plant's own lifecycle reports (DDS source timestamps)
+//   - the MCAP writer and the recorder under a flood (their benches, as child processes)
+//   - 1 kHz real time of the sim plant beside cyclictest, quiet and with one core under stress-ng;
+//     the hardware bridge's real time through trep_bridge_bench
+#include <sched.h>
+#include <sys/utsname.h>
 #include <trepPubSubTypes.h>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
-#include <numeric>
+#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <mutex>
+#include <numeric>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -25,14 +36,19 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "bench_stats.hpp"
+#include "circle_plan.hpp"
+#include "cyclictest.hpp"
 #include "trep/components/app.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/components/temp_dir.hpp"
+#include "trep/components/topics.hpp"
 #include "trep/controller/laws.hpp"
 #include "trep/controller/pivs.hpp"
+#include "trep/logger/mcap.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant_sim/simbody_plant.hpp"
 #include "trep/trajectory/trajectory.hpp"
@@ -42,98 +58,250 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+using json = nlohmann::ordered_json;
+using trep::bench::Spread;
+using trep::bench::Stats;
+using trep::bench::spread_of;
+using trep::bench::summarize;
 using trep::controller::LawDiagnostics;
 using trep::controller::TaskReference;
 using trep::controller::TorqueCommand;
 
-constexpr const char* kPingTopic = "trep/bench/ping";
-constexpr const char* kPongTopic = "trep/bench/pong";
-
-// Targets of the budget (plant step: the figure measured in shared/docs/stack.md).
-constexpr double kRatioTarget = 1.3;
-constexpr double kLawTargetNs = 5000;
-constexpr double kPlantReferenceUs = 70;
-// Issue: plant (and emulator) step one period with the velocity servo on in <= 30 % of the period.
-constexpr double kVelocityStepShare = 0.3;
+// The scenario's message rate and the flood bench's target multiple of it.
+constexpr double kScenarioRate_msg_s = 3000.0;
+constexpr double kRecorderTargetMultiple = 50.0;
+// The plant's participant, whose lifecycle reports time the lockstep loop.
+constexpr const char* kPlantParticipant = "trep_plant_sim";
 
 struct BenchOptions {
+  bool quick = false;
+  bool strict = false;
+  std::string json_file;
+  int repetitions = 5;
   int round_trips = 5000;
   int warmup = 500;
   long law_calls = 1000000;
+  double rt_seconds = 60;
+  int rt_priority = 80;
   std::vector<std::string> only;
-  bool echo = false;
   bool wants(const std::string& part) const {
     return only.empty() || std::find(only.begin(), only.end(), part) != only.end();
   }
 };
 
-struct Stats {
-  std::size_t n = 0;
-  double mean = 0, median = 0, p99 = 0, max = 0;
-};
-
-Stats summarize(std::vector<double> v) {
-  Stats s;
-  s.n = v.size();
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-  // Nearest-rank percentiles.
-  auto rank = [&](double p) {
-    return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(p * v.size())) - 1)];
-  };
-  s.median = rank(0.5);
-  s.p99 = rank(0.99);
-  s.max = v.back();
-  return s;
-}
+// How many domains the bench uses from --domain on (ping-pong, lockstep, flood, real time, bridge).
+constexpr int kDomainsUsed = 5;
 
 double micros(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
 
-void progress(const char* what) {
-  std::fprintf(stderr, "trep_bench: %s...\n", what);
-}
+void progress(const std::string& what) { std::fprintf(stderr, "trep_bench: %s\n", what.c_str()); }
 
 void throw_if_interrupted() {
   if (trep::Shutdown::requested()) throw std::runtime_error("interrupted");
 }
 
-// ---------------------------------------------------------------------------------------------
-// 1. DDS ping-pong
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
-// The echo peer answers from inside its reader listener, like the controller does.
-int run_echo(const trep::dds::DdsOptions& dds) {
-  trep::dds::Participant participant("trep_bench_echo", dds);
-  trep::dds::Writer<trep::PlantState, trep::PlantStatePubSubType> pong(participant, kPongTopic,
-                                                                       trep::dds::kStreamWriterProfile);
-  trep::dds::Reader<trep::PlantState, trep::PlantStatePubSubType> ping(
-      participant, kPingTopic, trep::dds::kStreamReaderProfile,
-      [&](const trep::PlantState& msg, const auto&) { pong.write(msg); });
+std::string tail_lines(const std::string& text, std::size_t n) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::string out;
+  for (std::size_t i = lines.size() > n ? lines.size() - n : 0; i < lines.size(); ++i) out += lines[i] + "\n";
+  return out;
+}
+
+// Waits for `child` to exit; stops it (and throws) on Ctrl-C or after `timeout`.
+int wait_child(trep::ChildProcess& child, std::chrono::seconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  for (;;) {
+    if (const auto status = child.poll()) return *status;
+    if (trep::Shutdown::wait_for(20ms)) {
+      child.stop(5000ms);
+      throw std::runtime_error("interrupted");
+    }
+    if (Clock::now() > deadline) {
+      child.stop(5000ms);
+      throw std::runtime_error(child.name() + " did not finish within " + std::to_string(timeout.count()) + " s");
+    }
+  }
+}
+
+// A child bench that writes its figures with --json FILE: runs it and returns them.
+json run_json_child(const std::string& name, std::vector<std::string> argv, std::chrono::seconds timeout,
+                    bool nonzero_ok = false) {
+  trep::TempDir tmp("trep_bench_child");
+  argv.push_back("--json");
+  argv.push_back(tmp.file("out.json"));
+  trep::ChildProcess child(name, argv, {}, tmp.file("stdout"), tmp.file("stderr"));
+  const int status = wait_child(child, timeout);
+  if (status != 0 && !(nonzero_ok && fs::exists(tmp.file("out.json"))))
+    throw std::runtime_error(name + " failed (" + trep::ChildProcess::describe(status) + "): " +
+                             tail_lines(read_text(tmp.file("stderr")) + read_text(tmp.file("stdout")), 3));
+  std::ifstream in(tmp.file("out.json"));
+  return json::parse(in);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Targets and figures
+
+struct Target {
+  enum class Kind { None, AtMost, AtLeast, Below };
+  Kind kind = Kind::None;
+  double bound = 0;
+  std::string source;  // where it comes from
+
+  static Target none() { return {}; }
+  static Target at_most(double bound, std::string source) { return {Kind::AtMost, bound, std::move(source)}; }
+  static Target at_least(double bound, std::string source) { return {Kind::AtLeast, bound, std::move(source)}; }
+  static Target below(double bound, std::string source) { return {Kind::Below, bound, std::move(source)}; }
+
+  std::string text() const {
+    if (kind == Kind::None) return "none";
+    char number[64];
+    std::snprintf(number, sizeof number, "%.6g", bound);
+    const char* op = kind == Kind::AtMost ? "<= " : kind == Kind::AtLeast ? ">= " : "< ";
+    return op + std::string(number) + " (" + source + ")";
+  }
+  // null when there is no target: no verdict.
+  json pass(double value) const {
+    if (kind == Kind::None) return nullptr;
+    if (!std::isfinite(value)) return false;
+    if (kind == Kind::AtMost) return value <= bound;
+    if (kind == Kind::AtLeast) return value >= bound;
+    return value < bound;
+  }
+};
+
+// One number over the repetitions: the median, its spread, and the verdict on the median.
+json scalar_figure(const Spread& s, const std::string& unit, std::optional<bool> logger, const Target& target,
+                   const std::string& what) {
+  json f = {{"value", s.median}, {"min", s.min}, {"max", s.max}, {"unit", unit}, {"repetitions", s.n}};
+  f["logger"] = logger ? json(*logger) : json(nullptr);
+  f["target"] = target.text();
+  f["pass"] = target.pass(s.median);
+  f["what"] = what;
+  return f;
+}
+
+// Several statistics of one distribution (p50, p99, mean or max), each the median over the
+// repetitions with its spread; the target judges `judged`.
+json stats_figure(const std::vector<std::pair<std::string, Spread>>& fields, const std::string& unit,
+                  std::optional<bool> logger, const Target& target, const std::string& judged, const std::string& what) {
+  json f = json::object();
+  json spread = json::object();
+  double judged_value = NAN;
+  std::size_t n = 0;
+  for (const auto& [name, s] : fields) {
+    f[name] = s.median;
+    spread[name] = {s.min, s.max};
+    if (name == judged) judged_value = s.median;
+    n = std::max(n, s.n);
+  }
+  f["spread_min_max"] = spread;
+  f["unit"] = unit;
+  f["repetitions"] = n;
+  f["logger"] = logger ? json(*logger) : json(nullptr);
+  f["target"] = target.kind == Target::Kind::None ? "none" : judged + " " + target.text();
+  f["pass"] = target.pass(judged_value);
+  f["what"] = what;
+  return f;
+}
+
+// A figure that could not be measured: a missed target if it had one.
+json failed_figure(const std::string& error, const Target& target) {
+  json f = {{"error", error}, {"target", target.text()}};
+  f["pass"] = target.kind == Target::Kind::None ? json(nullptr) : json(false);
+  return f;
+}
+
+// p50, p99 and mean of each repetition's distribution, as spreads over the repetitions.
+std::vector<std::pair<std::string, Spread>> p50_p99_mean(const std::vector<Stats>& reps, double scale = 1.0) {
+  std::vector<double> p50, p99, mean;
+  for (const Stats& s : reps) {
+    p50.push_back(s.median * scale);
+    p99.push_back(s.p99 * scale);
+    mean.push_back(s.mean * scale);
+  }
+  return {{"p50", spread_of(p50)}, {"p99", spread_of(p99)}, {"mean", spread_of(mean)}};
+}
+
+// Runs `measure` (which fills `figures`) and turns a failure other than Ctrl-C into a failed figure
+// at `path` (keys, resolved afterwards: `measure` may have moved the nodes).
+void measured(json& figures, const std::vector<std::string>& path, const Target& target,
+              const std::function<void()>& measure) {
+  try {
+    measure();
+  } catch (const std::exception& e) {
+    throw_if_interrupted();
+    std::string name;
+    json* node = &figures;
+    for (const std::string& key : path) {
+      node = &(*node)[key];
+      name += (name.empty() ? "" : ".") + key;
+    }
+    progress(name + ": " + e.what());
+    *node = failed_figure(e.what(), target);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// DDS ping-pong: the lockstep loop's round trip without the plant and the law
+
+enum class Delivery { Reliable, BestEffort };
+const char* delivery_name(Delivery d) { return d == Delivery::Reliable ? "reliable" : "best_effort"; }
+Delivery parse_delivery(const std::string& name) {
+  if (name == "reliable") return Delivery::Reliable;
+  if (name == "best_effort") return Delivery::BestEffort;
+  throw std::invalid_argument("--reliability: expected reliable or best_effort, got '" + name + "'");
+}
+// The graph's reader profile of the per-period topics (best-effort: the observer's profile on every reader).
+const char* stream_reader_profile(Delivery d) {
+  return d == Delivery::Reliable ? trep::topics::kPlantState.reader_profile : trep::dds::kStreamBestEffortReaderProfile;
+}
+
+using StateWriter = trep::dds::Writer<trep::PlantState, trep::PlantStatePubSubType>;
+using StateReader = trep::dds::Reader<trep::PlantState, trep::PlantStatePubSubType>;
+using CommandWriter = trep::dds::Writer<trep::JointCommand, trep::JointCommandPubSubType>;
+using CommandReader = trep::dds::Reader<trep::JointCommand, trep::JointCommandPubSubType>;
+
+// The controller's role: answers each state from inside its state listener, under a lock, as
+// trep_controller does, once all `command_readers` have matched (the controller waits for them too).
+int run_controller_role(const trep::dds::DdsOptions& dds, Delivery delivery, int command_readers) {
+  trep::dds::Participant participant("trep_bench_controller", dds);
+  CommandWriter commands(participant, trep::topics::kCommand.name, trep::topics::kCommand.writer_profile);
+  std::mutex mutex;
+  trep::JointCommand command;
+  command.mode(trep::COMMAND_TORQUE);
+  StateReader states(participant, trep::topics::kPlantState.name, stream_reader_profile(delivery),
+                     [&](const trep::PlantState& state, const auto&) {
+                       if (commands.matched() < command_readers) return;
+                       std::lock_guard<std::mutex> lock(mutex);
+                       command.seq(state.seq());
+                       command.stamp_s(state.stamp_s());
+                       command.tau(state.tau_applied());
+                       commands.write(command);
+                     });
   trep::Shutdown::wait();
   return 0;
 }
 
-// Latest pong, handed from the listener thread to the timing thread (the plant's mailbox pattern,
-// so the round trip includes the same thread hop as the graph's).
-class PongMailbox {
- public:
-  void put(std::uint64_t seq) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      latest_ = std::max(latest_, seq);
-    }
-    arrived_.notify_one();
-  }
-  bool wait_for(std::uint64_t seq, Clock::duration timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return arrived_.wait_for(lock, timeout, [&] { return latest_ >= seq; });
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable arrived_;
-  std::uint64_t latest_ = 0;
-};
+// The logger's role: a passive participant reading state and command, as trep_logger does.
+int run_logger_role(const trep::dds::DdsOptions& dds, Delivery delivery) {
+  trep::dds::Participant participant("trep_bench_logger", dds);
+  std::atomic<std::uint64_t> received{0};
+  StateReader states(participant, trep::topics::kPlantState.name, stream_reader_profile(delivery),
+                     [&](const trep::PlantState&, const auto&) { ++received; });
+  CommandReader commands(participant, trep::topics::kCommand.name, stream_reader_profile(delivery),
+                         [&](const trep::JointCommand&, const auto&) { ++received; });
+  trep::Shutdown::wait();
+  return 0;
+}
 
 trep::PlantState sample_state() {
   trep::PlantState s;
@@ -147,61 +315,143 @@ trep::PlantState sample_state() {
   return s;
 }
 
-struct PingPongResult {
-  Stats rtt_us;
-  std::size_t sample_bytes = 0;
+// The plant's role: its command listener writes the next state, as the lockstep plant steps and
+// publishes inside it. A round trip is the time from one state's write to the next one's.
+class PingPongPlant {
+ public:
+  PingPongPlant(const trep::dds::DdsOptions& dds, Delivery delivery, std::size_t states)
+      : delivery_(delivery),
+        state_(sample_state()),
+        write_times_(states),
+        resent_(states, false),
+        participant_("trep_bench_plant", dds),
+        state_writer_(participant_, trep::topics::kPlantState.name, trep::topics::kPlantState.writer_profile),
+        command_reader_(participant_, trep::topics::kCommand.name, stream_reader_profile(delivery),
+                        [this](const trep::JointCommand& c, const auto&) { on_command(c.seq()); }) {}
+
+  const StateWriter& state_writer() const { return state_writer_; }
+  const CommandReader& command_reader() const { return command_reader_; }
+  std::size_t sample_bytes() const { return trep::PlantState::getCdrSerializedSize(state_) + 4; }
+
+  // Runs every round trip; the main thread only starts the loop and resends a state whose answer
+  // did not come (the peer not matched yet, or a best-effort loss): it never joins the timed path.
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    send(0);
+    std::uint64_t seen = progress_;
+    auto last_progress = Clock::now();
+    while (!done_) {
+      done_changed_.wait_for(lock, 100ms);
+      if (done_) break;
+      lock.unlock();
+      throw_if_interrupted();
+      lock.lock();
+      if (progress_ != seen) {
+        seen = progress_;
+        last_progress = Clock::now();
+        continue;
+      }
+      // Reliable delivery loses nothing once the first answer came: a stall there is an error.
+      if (current_ == 0 || delivery_ == Delivery::BestEffort) {
+        resent_[current_] = true;
+        ++resends_;
+        send(current_);
+      }
+      if (Clock::now() - last_progress > 20s)
+        throw std::runtime_error("no answer to state " + std::to_string(current_) + " within 20 s");
+    }
+  }
+
+  // Round trips k -> k+1 from `warmup` on, leaving out those around a resent state.
+  std::vector<double> round_trips_us(std::size_t warmup) const {
+    std::vector<double> rtt;
+    for (std::size_t k = warmup; k + 1 < write_times_.size(); ++k)
+      if (!resent_[k] && !resent_[k + 1]) rtt.push_back(micros(write_times_[k + 1] - write_times_[k]));
+    return rtt;
+  }
+  std::uint64_t resends() const { return resends_; }
+
+ private:
+  void on_command(std::uint64_t seq) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (done_ || seq != current_) return;  // the answer to a resent state came twice
+    if (current_ + 1 == write_times_.size()) {
+      done_ = true;
+      done_changed_.notify_all();
+      return;
+    }
+    send(current_ + 1);
+  }
+  void send(std::uint64_t seq) {
+    current_ = seq;
+    ++progress_;
+    state_.seq(seq);
+    write_times_[seq] = Clock::now();
+    state_writer_.write(state_);
+  }
+
+  // The loop's data outlives the DDS endpoints, whose listeners use it.
+  std::mutex mutex_;
+  std::condition_variable done_changed_;
+  const Delivery delivery_;
+  trep::PlantState state_;
+  std::vector<Clock::time_point> write_times_;
+  std::vector<bool> resent_;
+  std::uint64_t current_ = 0, progress_ = 0, resends_ = 0;
+  bool done_ = false;
+  trep::dds::Participant participant_;
+  StateWriter state_writer_;
+  CommandReader command_reader_;
 };
 
-PingPongResult run_pingpong(const BenchOptions& options, const trep::dds::DdsOptions& dds, const std::string& self) {
-  PongMailbox mailbox;
-  trep::dds::Participant participant("trep_bench_ping", dds);
-  trep::dds::Writer<trep::PlantState, trep::PlantStatePubSubType> ping(participant, kPingTopic,
-                                                                       trep::dds::kStreamWriterProfile);
-  trep::dds::Reader<trep::PlantState, trep::PlantStatePubSubType> pong(
-      participant, kPongTopic, trep::dds::kStreamReaderProfile,
-      [&](const trep::PlantState& msg, const auto&) { mailbox.put(msg.seq()); });
+struct PingPongRun {
+  Stats rtt_us;
+  std::size_t sample_bytes = 0;
+  std::uint64_t resends = 0;
+};
 
-  trep::ChildProcess echo("echo", {self, "--echo", "--domain", std::to_string(dds.domain_id), "--qos", dds.qos_file,
-                                   "--log-level", "warn"});
-  if (!ping.wait_for_readers(1, 20s) || !pong.wait_for_writers(1, 20s))
-    throw std::runtime_error("the echo peer did not match within 20 s (ping readers " +
-                             std::to_string(ping.matched()) + ", pong writers " + std::to_string(pong.matched()) + ")");
-
-  trep::PlantState msg = sample_state();
-  PingPongResult result;
-  result.sample_bytes = trep::PlantState::getCdrSerializedSize(msg) + 4;  // + encapsulation header
-
-  // Matching is seen per side: resend the first ping until the echo's writer has matched us too.
-  std::uint64_t seq = 1;
-  msg.seq(seq);
-  const auto prime_deadline = Clock::now() + 20s;
-  for (;;) {
-    ping.write(msg);
-    if (mailbox.wait_for(seq, 100ms)) break;
-    throw_if_interrupted();
-    if (Clock::now() > prime_deadline || !echo.running())
-      throw std::runtime_error("no answer from the echo peer within 20 s");
-  }
-
-  std::vector<double> rtt;
-  rtt.reserve(options.round_trips);
-  for (int i = 0; i < options.warmup + options.round_trips; ++i) {
-    msg.seq(++seq);
-    const auto t0 = Clock::now();
-    if (!ping.write(msg)) throw std::runtime_error("cannot write ping " + std::to_string(seq));
-    if (!mailbox.wait_for(seq, 5s)) throw std::runtime_error("pong " + std::to_string(seq) + " lost (5 s)");
-    const auto t1 = Clock::now();
-    if (i >= options.warmup) rtt.push_back(micros(t1 - t0));
-    if ((i & 255) == 0) throw_if_interrupted();
-  }
-  const int status = echo.stop(3000ms);
-  if (status != 0) throw std::runtime_error("echo peer did not exit cleanly: " + trep::ChildProcess::describe(status));
-  result.rtt_us = summarize(std::move(rtt));
-  return result;
+std::string unique_graph(const std::string& what) {
+  static int count = 0;
+  return "bench-" + what + "-" + std::to_string(getpid()) + "-" + std::to_string(++count);
 }
 
-// ---------------------------------------------------------------------------------------------
-// 2 and 3. Closed loop: plant steps timed, law inputs recorded
+// One ping-pong: the controller's role in a child process, and with `logger_role` a third process
+// reading state and command, so the state writer has the matched readers of a run with the logger.
+PingPongRun run_pingpong_once(const BenchOptions& options, const trep::dds::DdsOptions& base, Delivery delivery,
+                              bool logger_role, const std::string& self) {
+  trep::dds::DdsOptions dds = base;
+  dds.graph = unique_graph("pingpong");
+  const int readers = logger_role ? 2 : 1;
+  PingPongPlant plant(dds, delivery, static_cast<std::size_t>(options.warmup + options.round_trips) + 1);
+  const std::vector<std::string> common = {"--domain", std::to_string(dds.domain_id), "--qos", dds.qos_file,
+                                           "--graph", dds.graph, "--log-level", "warn", "--reliability",
+                                           delivery_name(delivery)};
+  auto role_argv = [&](const std::string& role, std::vector<std::string> extra) {
+    std::vector<std::string> argv = {self, "--role", role};
+    argv.insert(argv.end(), common.begin(), common.end());
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
+  };
+  trep::ChildProcess controller("controller role", role_argv("controller", {"--command-readers", std::to_string(readers)}));
+  std::optional<trep::ChildProcess> logger;
+  if (logger_role) logger.emplace("logger role", role_argv("logger", {}));
+  if (!plant.state_writer().wait_for_readers(readers, 20s) || !plant.command_reader().wait_for_writers(1, 20s))
+    throw std::runtime_error("the ping-pong peers did not match within 20 s (state readers " +
+                             std::to_string(plant.state_writer().matched()) + " of " + std::to_string(readers) +
+                             ", command writers " + std::to_string(plant.command_reader().matched()) + ")");
+  plant.run();
+  PingPongRun run;
+  run.rtt_us = summarize(plant.round_trips_us(static_cast<std::size_t>(options.warmup)));
+  run.sample_bytes = plant.sample_bytes();
+  run.resends = plant.resends();
+  for (trep::ChildProcess* child : {&controller, logger ? &*logger : nullptr}) {
+    if (child == nullptr) continue;
+    const int status = child->stop(3000ms);
+    if (status != 0) throw std::runtime_error(child->name() + " did not exit cleanly: " + trep::ChildProcess::describe(status));
+  }
+  return run;
+}
+// Closed loop: plant steps timed, law inputs recorded
 
 struct LawInput {
   trep::model::RobotState state;
@@ -387,16 +637,6 @@ LawResult time_law(const std::vector<LawInput>& inputs, long calls, Call call) {
   return result;
 }
 
-LawResult run_law(const trep::model::TrepModel& model, const std::vector<LawInput>& inputs, long calls) {
-  const trep::controller::PivsGains& gains = model.gains;
-  TorqueCommand command;
-  LawDiagnostics diag;
-  return time_law(inputs, calls, [&](const LawInput& in) {
-    trep::controller::pivs_torque(model.params, gains, in.state, in.base_ddx_m_s2, in.ref, command, diag);
-    return command.tau[0];
-  });
-}
-
 // Every law through the controller's entry point; pivs_sr with a friction model present (the
 // model's coefficients stand in for an identified one: only the cost matters here).
 std::vector<std::pair<std::string, LawResult>> run_every_law(const trep::model::TrepModel& model,
@@ -417,246 +657,696 @@ std::vector<std::pair<std::string, LawResult>> run_every_law(const trep::model::
 }
 
 // ---------------------------------------------------------------------------------------------
-// 4. The scenario through the launcher
 
-using trep::TempDir;
+// ---------------------------------------------------------------------------------------------
+// The lockstep scenario through the launcher
 
-struct ScenarioResult {
-  std::uint64_t steps = 0;
-  double plant_wall_s = 0;     // plant's own loop: excludes process start-up and matching
-  double launcher_wall_s = 0;  // launcher's: from starting the plant to its exit
-  double process_wall_s = 0;   // whole trep_launch process
-  double step_us() const { return plant_wall_s * 1e6 / steps; }
+// The plant's lifecycle reports with their DDS source timestamps (the plant's own clock at the
+// write): RUNNING goes out right before state 0, STOPPING right after the last step.
+class PlantLoopClock {
+ public:
+  explicit PlantLoopClock(const trep::dds::DdsOptions& dds)
+      : participant_("trep_bench_observer", dds),
+        reader_(participant_, trep::topics::kLifecycle.name, trep::topics::kLifecycle.reader_profile,
+                [this](const trep::ProcessStatus& s, const eprosima::fastdds::dds::SampleInfo& info) {
+                  if (s.process() != kPlantParticipant) return;
+                  std::lock_guard<std::mutex> lock(mutex_);
+                  stamps_ns_.emplace(s.state(), info.source_timestamp.to_ns());
+                }) {}
+
+  // RUNNING to STOPPING, if both were seen.
+  std::optional<double> loop_wall_s() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto running = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_RUNNING);
+    const auto stopping = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_STOPPING);
+    if (running == stamps_ns_.end() || stopping == stamps_ns_.end()) return std::nullopt;
+    return static_cast<double>(stopping->second - running->second) * 1e-9;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<trep::LifecycleState, std::int64_t> stamps_ns_;  // the first report of each state
+  trep::dds::Participant participant_;
+  trep::dds::Reader<trep::ProcessStatus, trep::ProcessStatusPubSubType> reader_;
 };
 
-std::string read_text(const fs::path& path) {
+struct LockstepRun {
+  std::uint64_t steps = 0;  // the plan's periods: one state, command and step each
+  double loop_wall_s = 0;
+  double step_us() const { return loop_wall_s * 1e6 / static_cast<double>(steps); }
+};
+
+json read_json(const fs::path& path) {
   std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  return json::parse(in);
 }
 
-std::string tail_lines(const std::string& text, std::size_t n) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  std::string out;
-  for (std::size_t i = lines.size() > n ? lines.size() - n : 0; i < lines.size(); ++i) out += lines[i] + "\n";
-  return out;
-}
-
-ScenarioResult run_scenario(const fs::path& build_dir, int domain, bool with_logger) {
-  const fs::path launcher = build_dir / "deploy" / "trep_launch";
-  TempDir tmp("trep_bench");
-  const fs::path err = fs::path(tmp.path()) / "launch.stderr";
-  const auto t0 = Clock::now();
-  trep::ChildProcess child("trep_launch",
-                           {launcher.string(), "--law", "pivs", "--domain", std::to_string(domain), "--out",
-                            (fs::path(tmp.path()) / "out").string(), "--no-plots", with_logger ? "--no-plots" : "--no-logger"},
-                           {{"TREP_LOG_LEVEL", "info"}},  // the plant's summary is an info line
-                           (fs::path(tmp.path()) / "launch.stdout").string(), err.string());
-  std::optional<int> status;
-  while (!(status = child.poll())) {
-    if (trep::Shutdown::wait_for(20ms)) {
-      child.stop(5000ms);
-      throw std::runtime_error("interrupted");
-    }
-    if (Clock::now() - t0 > 900s) {
-      child.stop(5000ms);
-      throw std::runtime_error("trep_launch did not finish within 900 s");
-    }
-  }
-  ScenarioResult result;
-  result.process_wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  const std::string log = read_text(err);
-  if (*status != 0)
-    throw std::runtime_error("trep_launch failed (" + trep::ChildProcess::describe(*status) + "):\n" +
-                             tail_lines(log, 8));
-  std::smatch m;
-  if (!std::regex_search(log, m, std::regex(R"(completed (\d+) steps in ([0-9.]+) s wall)")))
-    throw std::runtime_error("no 'completed N steps in X s wall' line from the plant in trep_launch's stderr");
-  result.steps = std::stoull(m[1]);
-  result.plant_wall_s = std::stod(m[2]);
-  if (std::regex_search(log, m, std::regex(R"(pivs: \d+ periods in ([0-9.]+) s wall)")))
-    result.launcher_wall_s = std::stod(m[1]);
-  if (result.steps == 0 || result.plant_wall_s <= 0)
-    throw std::runtime_error("implausible plant summary in trep_launch's stderr");
-  return result;
+// The scenario's pivs run (trajectory, controller, plant; the logger too if `with_logger`).
+LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger) {
+  trep::dds::DdsOptions dds = base;
+  dds.graph = unique_graph("lockstep");
+  trep::TempDir tmp("trep_bench_lockstep");
+  PlantLoopClock loop_clock(dds);
+  std::vector<std::string> argv = {(build_dir / "deploy/trep_launch").string(), "--law", "pivs", "--domain",
+                                   std::to_string(dds.domain_id), "--graph", dds.graph, "--qos", dds.qos_file, "--out",
+                                   tmp.file("out"), "--no-plots", "--log-level", "warn"};
+  if (!with_logger) argv.push_back("--no-logger");
+  trep::ChildProcess launch("trep_launch", argv, {}, tmp.file("launch.out"), tmp.file("launch.err"));
+  const int status = wait_child(launch, 600s);
+  if (status != 0)
+    throw std::runtime_error("trep_launch failed (" + trep::ChildProcess::describe(status) + "): " +
+                             tail_lines(read_text(tmp.file("launch.err")), 4));
+  LockstepRun run;
+  run.steps = read_json(tmp.file("out/metrics.json")).at("pivs").at("samples").get<std::uint64_t>();
+  const std::optional<double> wall = loop_clock.loop_wall_s();
+  if (!wall) throw std::runtime_error("the plant's running and stopping reports on trep/lifecycle were not both seen");
+  run.loop_wall_s = *wall;
+  if (run.steps == 0 || run.loop_wall_s <= 0) throw std::runtime_error("implausible lockstep run");
+  return run;
 }
 
 // ---------------------------------------------------------------------------------------------
-// Report
+// The recorder and its MCAP writer, through their own benches
 
-void print_row(const char* part, const Stats& s, int decimals, const char* unit, const char* note) {
-  std::printf("  %-26s %9zu %10.*f %10.*f %10.*f %10.*f  %-3s %s\n", part, s.n, decimals, s.mean, decimals, s.median,
-              decimals, s.p99, decimals, s.max, unit, note);
+double run_mcap_once(const fs::path& build_dir, bool quick) {
+  const json j = run_json_child("trep_mcap_bench", {(build_dir / "logger/trep_mcap_bench").string(), "--messages",
+                                                    quick ? "500000" : "2000000"},
+                                300s);
+  return j.at("write_mb_s").get<double>();
 }
 
-const char* verdict(bool ok) { return ok ? "ok" : "MISSED"; }
+// The highest rate the recorder took without a drop: the flood bench at its 50x target first, then
+// at lower multiples until one records everything. `attempts` gets what each try gave.
+std::optional<double> run_recorder_once(const fs::path& build_dir, const trep::dds::DdsOptions& dds, bool best_effort,
+                                        double seconds, json& attempts) {
+  for (const double multiple : {kRecorderTargetMultiple, 35.0, 20.0, 10.0}) {
+    std::vector<std::string> argv = {(build_dir / "logger/trep_logger_flood_bench").string(), "--flood-domain",
+                                     std::to_string(dds.domain_id), "--qos", dds.qos_file, "--seconds",
+                                     std::to_string(seconds), "--multiple", std::to_string(multiple), "--log-level", "warn"};
+    if (best_effort) argv.push_back("--best-effort");
+    try {
+      const json j = run_json_child("trep_logger_flood_bench", argv, 180s, /*nonzero_ok=*/true);
+      attempts.push_back({{"multiple", multiple}, {"sent_msg_s", j.at("sent_msg_s")}, {"drops", j.at("drops")}});
+      if (j.at("drops").get<std::uint64_t>() == 0) return j.at("sent_msg_s").get<double>();
+    } catch (const std::exception& e) {
+      throw_if_interrupted();
+      attempts.push_back({{"multiple", multiple}, {"error", e.what()}});
+    }
+  }
+  return std::nullopt;
+}
 
-// Issue 4: every law within 2 us per step on this machine.
-constexpr double kEveryLawTargetNs = 2000.0;
+// ---------------------------------------------------------------------------------------------
+// Real time: the sim plant at 1 kHz beside cyclictest
+
+// The scheduling a process runs under, from /proc: the highest policy among its threads (a
+// real-time program may set it on its measuring thread only) and its locked memory.
+std::string scheduling_of(pid_t pid) {
+  const fs::path proc = "/proc/" + std::to_string(pid);
+  int best_policy = SCHED_OTHER, best_priority = 0;
+  std::error_code ec;
+  for (const auto& task : fs::directory_iterator(proc / "task", ec)) {
+    const std::string stat = read_text(task.path() / "stat");
+    const std::size_t after_comm = stat.rfind(')');
+    if (after_comm == std::string::npos) continue;
+    std::istringstream fields(stat.substr(after_comm + 2));
+    std::vector<std::string> f;
+    for (std::string field; fields >> field;) f.push_back(field);
+    if (f.size() < 39) continue;
+    // Fields 40 (rt_priority) and 41 (policy) of proc(5), counted from field 3 (state).
+    const int priority = std::stoi(f[37]), policy = std::stoi(f[38]);
+    if (priority > best_priority || (policy != SCHED_OTHER && best_policy == SCHED_OTHER)) {
+      best_policy = policy;
+      best_priority = priority;
+    }
+  }
+  long locked_kb = 0;
+  std::istringstream status(read_text(proc / "status"));
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmLck:", 0) == 0) locked_kb = std::stol(line.substr(6));
+  const std::string name = best_policy == SCHED_FIFO ? "SCHED_FIFO " + std::to_string(best_priority)
+                           : best_policy == SCHED_RR ? "SCHED_RR " + std::to_string(best_priority)
+                                                     : "normal (SCHED_OTHER)";
+  return name + (locked_kb > 0 ? ", memory locked (" + std::to_string(locked_kb) + " kB)" : ", memory not locked");
+}
+
+// The children of `parent` by command name (/proc/<pid>/comm).
+std::map<std::string, pid_t> children_of(pid_t parent) {
+  std::map<std::string, pid_t> children;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string stat = read_text(entry.path() / "stat");
+    const std::size_t after_comm = stat.rfind(')');
+    if (after_comm == std::string::npos) continue;
+    std::istringstream fields(stat.substr(after_comm + 2));
+    std::string state;
+    pid_t ppid = 0;
+    if (!(fields >> state >> ppid) || ppid != parent) continue;
+    std::string comm = read_text(entry.path() / "comm");
+    if (!comm.empty() && comm.back() == '\n') comm.pop_back();
+    children[comm] = static_cast<pid_t>(std::stol(name));
+  }
+  return children;
+}
+
+struct RealtimeRun {
+  Stats jitter_us;  // |interval - period| between the plant's consecutive states (DDS source timestamps)
+  std::uint64_t periods = 0, late_periods = 0;
+  std::uint64_t late_in_first_second = 0;  // of late_periods: the start-up (the controller's first answers)
+  double late_fraction = 0;
+  std::optional<double> safe_stop_t_s;
+  trep::bench::Percentiles cyclictest_us;
+  json scheduling = json::object();
+};
+
+RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, double seconds,
+                              double period_s, int rt_priority, bool loaded) {
+  trep::dds::DdsOptions dds = base;
+  dds.graph = unique_graph("realtime");
+  trep::TempDir tmp("trep_bench_realtime");
+  const trep::bench::CirclePlan plan = trep::bench::circle_plan(seconds);
+  std::ofstream(tmp.file("plan.yaml")) << plan.yaml;
+  // The scenario's graph with its logger (whose log has every state's source timestamp), in real time.
+  std::ofstream(tmp.file("deploy.yaml"))
+      << "model: model/trep_r.yaml\nqos: " << dds.qos_file << "\nclock: realtime\nrt_priority: " << rt_priority
+      << "\nplant: sim\noutput_dir: " << tmp.path() << "\ntrajectory: {plan: " << tmp.file("plan.yaml")
+      << "}\nlogger: {enabled: true}\nplots: false\nrun_timeout_s: " << plan.duration_s * 3 + 60
+      << "\nruns:\n  - law: pivs\n    allow_safe_stop: true\n";
+  std::optional<trep::ChildProcess> stress;
+  if (loaded) {
+    if (access("/usr/bin/stress-ng", X_OK) != 0) throw std::runtime_error("stress-ng is not installed (scripts/setup.sh)");
+    stress.emplace("stress-ng",
+                   std::vector<std::string>{"/usr/bin/stress-ng", "--cpu", "1", "--timeout",
+                                            std::to_string(static_cast<int>(plan.duration_s * 3 + 60)) + "s", "--quiet"},
+                   trep::ChildProcess::Env{}, tmp.file("stress.out"), tmp.file("stress.err"));
+  }
+  if (access(trep::bench::kCyclictest, X_OK) != 0) throw std::runtime_error("cyclictest is not installed (rt-tests, scripts/setup.sh)");
+  trep::ChildProcess cyclictest("cyclictest",
+                                trep::bench::cyclictest_argv(static_cast<long>(plan.duration_s * 1000), tmp.file("cyclictest.txt")),
+                                {}, tmp.file("cyclictest.out"), tmp.file("cyclictest.err"));
+  trep::ChildProcess launch("trep_launch",
+                            {(build_dir / "deploy/trep_launch").string(), "--config", tmp.file("deploy.yaml"), "--bin-dir",
+                             build_dir.string(), "--domain", std::to_string(dds.domain_id), "--graph", dds.graph,
+                             "--log-level", "warn"},
+                            {}, tmp.file("launch.out"), tmp.file("launch.err"));
+  RealtimeRun run;
+  // The scheduling is read once the loop runs (the plant sets it before its first DDS thread).
+  std::optional<Clock::time_point> plant_seen;
+  const auto deadline = Clock::now() + std::chrono::seconds(static_cast<long>(plan.duration_s * 3 + 120));
+  std::optional<int> status;
+  while (!(status = launch.poll())) {
+    if (trep::Shutdown::wait_for(200ms)) {
+      launch.stop(5000ms);
+      throw std::runtime_error("interrupted");
+    }
+    if (Clock::now() > deadline) {
+      launch.stop(5000ms);
+      throw std::runtime_error("the real-time run did not finish in time");
+    }
+    if (run.scheduling.empty()) {
+      const std::map<std::string, pid_t> children = children_of(launch.pid());
+      if (children.count(kPlantParticipant) && !plant_seen) plant_seen = Clock::now();
+      if (plant_seen && Clock::now() - *plant_seen > 1s) {
+        for (const char* process : {kPlantParticipant, trep::dds::kControllerParticipant})
+          if (children.count(process)) run.scheduling[process] = scheduling_of(children.at(process));
+        run.scheduling["cyclictest"] = scheduling_of(cyclictest.pid());
+      }
+    }
+  }
+  if (*status != 0)
+    throw std::runtime_error("trep_launch failed (" + trep::ChildProcess::describe(*status) + "): " +
+                             tail_lines(read_text(tmp.file("launch.err")), 4));
+  const std::optional<int> cyclic_status = cyclictest.wait_for(std::chrono::seconds(static_cast<long>(plan.duration_s + 60)));
+  if (stress) stress->stop(3000ms);
+  const std::optional<trep::bench::Percentiles> cyclic =
+      cyclic_status ? trep::bench::read_cyclictest_histogram(tmp.file("cyclictest.txt")) : std::nullopt;
+  if (!cyclic)
+    throw std::runtime_error("no cyclictest histogram: " + tail_lines(read_text(tmp.file("cyclictest.err")), 2));
+  run.cyclictest_us = *cyclic;
+
+  // Each state's publication time and the plant's count of late commands so far, in seq order.
+  std::map<std::uint64_t, std::pair<std::int64_t, std::uint64_t>> states;
+  trep::PlantStatePubSubType state_type;
+  trep::PlantState state;
+  trep::mcap::read_file(tmp.file("pivs.mcap"), [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
+    if (c.topic != trep::topics::kPlantState.name) return;
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
+    std::copy(m.data.begin(), m.data.end(), payload.data);
+    payload.length = static_cast<std::uint32_t>(m.data.size());
+    if (!state_type.deserialize(&payload, &state)) throw std::runtime_error("a state in the run's log does not decode");
+    states[state.seq()] = {static_cast<std::int64_t>(m.publish_time_ns), state.late_commands()};
+  });
+  if (states.size() < 2) throw std::runtime_error("the run's log has fewer than 2 states");
+  std::vector<std::int64_t> published_ns;
+  for (const auto& [seq, s] : states) published_ns.push_back(s.first);
+  const auto after_1s = states.lower_bound(static_cast<std::uint64_t>(std::lround(1.0 / period_s)));
+  run.late_in_first_second = after_1s == states.end() ? states.rbegin()->second.second : after_1s->second.second;
+  std::vector<double> jitter_us;
+  jitter_us.reserve(published_ns.size());
+  for (std::size_t k = 1; k < published_ns.size(); ++k)
+    jitter_us.push_back(std::abs(static_cast<double>(published_ns[k] - published_ns[k - 1]) * 1e-3 - period_s * 1e6));
+  run.jitter_us = summarize(std::move(jitter_us));
+
+  const json metrics = read_json(tmp.file("metrics.json")).at("pivs");
+  run.periods = metrics.at("samples").get<std::uint64_t>();
+  run.late_periods = metrics.value("late_periods", std::uint64_t{0});
+  run.late_fraction = static_cast<double>(run.late_periods) / static_cast<double>(std::max<std::uint64_t>(run.periods, 1));
+  if (metrics.contains("safe_stop_t_s")) run.safe_stop_t_s = metrics.at("safe_stop_t_s").get<double>();
+  return run;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The run
+
+json machine_json() {
+  json m;
+  m["cores"] = std::thread::hardware_concurrency();
+  std::string cpu_model = "unknown";
+  std::istringstream cpuinfo(read_text("/proc/cpuinfo"));
+  for (std::string line; std::getline(cpuinfo, line);)
+    if (line.rfind("model name", 0) == 0 && line.find(':') != std::string::npos) {
+      cpu_model = line.substr(line.find(':') + 2);
+      break;
+    }
+  m["cpu_model"] = cpu_model;
+  utsname u{};
+  m["kernel"] = uname(&u) == 0 ? std::string(u.sysname) + " " + u.release + " " + u.version : "unknown";
+  return m;
+}
+
+json load_average() {
+  double load[3] = {NAN, NAN, NAN};
+  if (getloadavg(load, 3) != 3) return nullptr;
+  return {load[0], load[1], load[2]};
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return text;
+}
+
+// The in-process parts of one repetition.
+struct LocalRun {
+  Stats plant_step_us, plant_velocity_step_us;
+  double plant_allocations_per_step = 0, plant_velocity_allocations_per_step = 0;
+  std::vector<std::pair<std::string, LawResult>> laws;
+  const LawResult& law(const std::string& name) const {
+    for (const auto& [n, r] : laws)
+      if (n == name) return r;
+    throw std::logic_error("no law " + name);
+  }
+};
+
+// Every leaf figure (an object with a "target") under `node`, as (path, figure).
+void collect_figures(const json& node, const std::string& path, std::vector<std::pair<std::string, const json*>>& out) {
+  if (!node.is_object()) return;
+  if (node.contains("target")) {
+    out.emplace_back(path, &node);
+    return;
+  }
+  for (auto it = node.begin(); it != node.end(); ++it)
+    collect_figures(it.value(), path.empty() ? it.key() : path + "." + it.key(), out);
+}
+
+std::string number_text(const json& v) {
+  if (!v.is_number()) return "-";
+  char text[32];
+  const double x = v.get<double>();
+  std::snprintf(text, sizeof text, std::abs(x) >= 1000 || x == std::floor(x) ? "%.0f" : std::abs(x) >= 10 ? "%.1f" : "%.3g", x);
+  return text;
+}
+
+void print_figures(const json& figures) {
+  std::vector<std::pair<std::string, const json*>> all;
+  collect_figures(figures, "", all);
+  std::printf("\n%-42s %-50s %s\n", "figure", "median of the repetitions (min..max)", "target: verdict");
+  for (const auto& [path, f] : all) {
+    std::string value;
+    if (f->contains("error")) {
+      value = "ERROR: " + f->at("error").get<std::string>();
+    } else if (f->contains("value")) {
+      value = number_text(f->at("value"));
+      if (f->at("min") != f->at("max")) value += " (" + number_text(f->at("min")) + ".." + number_text(f->at("max")) + ")";
+      value += " " + f->at("unit").get<std::string>();
+    } else {
+      for (const char* key : {"p50", "p99", "mean", "max"}) {
+        if (!f->contains(key)) continue;
+        value += std::string(value.empty() ? "" : ", ") + key + " " + number_text(f->at(key));
+        if (f->contains("spread_min_max")) {
+          const json& s = f->at("spread_min_max").at(key);
+          if (s[0] != s[1]) value += " (" + number_text(s[0]) + ".." + number_text(s[1]) + ")";
+        }
+      }
+      if (f->contains("unit")) value += " " + f->at("unit").get<std::string>();
+    }
+    const json& pass = f->at("pass");
+    const std::string verdict = pass.is_null() ? "-" : pass.get<bool>() ? "pass" : "MISSED";
+    std::printf("%-42s %-50s %s: %s\n", path.c_str(), value.c_str(), f->at("target").get<std::string>().c_str(),
+                verdict.c_str());
+  }
+}
 
 int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   const trep::dds::DdsOptions dds = common.dds();
-  if (options.wants("scenario") && dds.domain_id >= 232)
-    throw std::runtime_error("--domain: the scenario uses domain + 1, so at most 231");
+  if (dds.domain_id + kDomainsUsed - 1 > 232)
+    throw std::runtime_error("--domain: the bench uses " + std::to_string(kDomainsUsed) + " domains from it on, so at most " +
+                             std::to_string(233 - kDomainsUsed));
+  auto domain = [&](int offset) {
+    trep::dds::DdsOptions d = dds;
+    d.domain_id = dds.domain_id + offset;
+    return d;
+  };
   const fs::path self = fs::canonical("/proc/self/exe");
   const fs::path build_dir = self.parent_path().parent_path();
-  if (options.wants("scenario") && access((build_dir / "deploy" / "trep_launch").c_str(), X_OK) != 0)
-    throw std::runtime_error("launcher not found: " + (build_dir / "deploy" / "trep_launch").string());
+  for (const char* program : {"deploy/trep_launch", "logger/trep_mcap_bench", "logger/trep_logger_flood_bench",
+                              "bench/trep_bridge_bench"})
+    if (access((build_dir / program).c_str(), X_OK) != 0)
+      throw std::runtime_error("not built: " + (build_dir / program).string() + " (cmake --build build --target trep_bench)");
   const trep::model::TrepModel model = trep::model::load_model(common.model_path());
+  const int reps = options.repetitions;
+  const auto started = Clock::now();
 
-  // The law and the plant run first, before any DDS thread exists, so the allocation count sees
-  // only the timed loop.
-  std::optional<ClosedLoop> loop;
-  std::optional<VelocityLoop> velocity_loop;
-  std::optional<LawResult> law;
-  std::vector<std::pair<std::string, LawResult>> every_law;
-  std::optional<PingPongResult> pingpong;
-  std::optional<ScenarioResult> scenario, scenario_logged;
+  json out;
+  out["bench"] = {{"started_utc", utc_now()},
+                  {"quick", options.quick},
+                  {"repetitions", reps},
+                  {"domains", {dds.domain_id, dds.domain_id + kDomainsUsed - 1}},
+                  {"pass", "null: the figure has no target"}};
+  json machine = machine_json();
+  machine["load_average_at_start"] = load_average();
+  json figures;
+
+  // The in-process parts first, before any DDS thread exists, so the allocation counts see only the timed loops.
+  std::vector<LocalRun> local;
   if (options.wants("plant") || options.wants("law")) {
-    progress("closed loop (Simbody plant + pivs law, the scenario's 4 s)");
-    loop = run_closed_loop(model);
+    for (int r = 0; r < reps; ++r) {
+      progress("plant and laws, repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
+      LocalRun run;
+      const ClosedLoop loop = run_closed_loop(model);
+      const VelocityLoop velocity = run_velocity_loop(model);
+      run.plant_step_us = loop.step_us;
+      run.plant_velocity_step_us = velocity.step_us;
+      run.plant_allocations_per_step = static_cast<double>(loop.work.allocations) / static_cast<double>(loop.step_us.n);
+      run.plant_velocity_allocations_per_step =
+          static_cast<double>(velocity.work.allocations) / static_cast<double>(velocity.step_us.n);
+      run.laws = run_every_law(model, loop.inputs, options.law_calls);
+      local.push_back(std::move(run));
+    }
+    std::vector<Stats> torque, velocity, pivs;
+    std::vector<double> plant_alloc, velocity_alloc, law_alloc;
+    for (const LocalRun& run : local) {
+      torque.push_back(run.plant_step_us);
+      velocity.push_back(run.plant_velocity_step_us);
+      pivs.push_back(run.law("pivs").ns);
+      plant_alloc.push_back(run.plant_allocations_per_step);
+      velocity_alloc.push_back(run.plant_velocity_allocations_per_step);
+      double worst = 0;
+      for (const auto& [name, r] : run.laws)
+        worst = std::max(worst, static_cast<double>(r.allocations) / static_cast<double>(options.law_calls));
+      law_alloc.push_back(worst);
+    }
+    const std::string period = std::to_string(static_cast<int>(model.control_period_s * 1e3)) + " ms";
+    figures["plant_step_us"]["torque"] = stats_figure(
+        p50_p99_mean(torque), "us", std::nullopt, Target::none(), "p50",
+        "SimbodyPlant::step of one " + period + " period in the pivs closed loop (the scenario's 4 s), alone");
+    figures["plant_step_us"]["velocity"] = stats_figure(
+        p50_p99_mean(velocity), "us", std::nullopt,
+        Target::at_most(0.3 * model.control_period_s * 1e6, "30 % of the period, the joint rate servo's target"), "p99",
+        "SimbodyPlant::step_velocity (joint rate servo) in the pivs_velocity closed loop, alone");
+    figures["controller_step_us"] = stats_figure(
+        p50_p99_mean(pivs, 1e-3), "us", std::nullopt, Target::at_most(2.0, "every law, README"), "p50",
+        "the pivs law through compute_command over the scenario's states, " + std::to_string(options.law_calls) +
+            " calls; two clock reads (~" + number_text(local.front().law("pivs").timer_overhead_ns) + " ns) included");
+    json by_law = json::object();
+    for (const auto& law : local.front().laws) by_law[law.first] = nullptr;
+    for (auto it = by_law.begin(); it != by_law.end(); ++it) {
+      std::vector<Stats> s;
+      for (const LocalRun& run : local) s.push_back(run.law(it.key()).ns);
+      it.value() = stats_figure(p50_p99_mean(s, 1e-3), "us", std::nullopt, Target::at_most(2.0, "every law, README"),
+                                "p50", "compute_command(" + it.key() + ")");
+    }
+    figures["controller_step_us_by_law"] = by_law;
+    figures["allocations_per_step"]["controller"] = scalar_figure(
+        spread_of(law_alloc), "allocations", std::nullopt, Target::at_most(0, "none per period, issue 12"),
+        "heap allocations per call of the law that allocates most (every law through compute_command)");
+    figures["allocations_per_step"]["plant_torque"] = scalar_figure(
+        spread_of(plant_alloc), "allocations", std::nullopt, Target::below(156, "reduced from 156, issue 12"),
+        "heap allocations per SimbodyPlant::step (inside Simbody)");
+    figures["allocations_per_step"]["plant_velocity"] = scalar_figure(
+        spread_of(velocity_alloc), "allocations", std::nullopt, Target::below(1540, "reduced from 1540, issue 12"),
+        "heap allocations per SimbodyPlant::step_velocity (inside Simbody)");
   }
-  if (options.wants("plant")) {
-    progress("velocity-mode closed loop (Simbody plant with its joint rate servo + pivs_velocity law)");
-    velocity_loop = run_velocity_loop(model);
-  }
-  if (options.wants("law")) {
-    progress("control law alone");
-    law = run_law(model, loop->inputs, options.law_calls);
-    every_law = run_every_law(model, loop->inputs, options.law_calls);
-  }
+
+  // Ping-pong: the four variants side by side in every repetition, so that a change of the
+  // machine's load over the run touches them alike.
+  struct Variant {
+    Delivery delivery;
+    bool logger_role;
+    std::vector<Stats> rtt_us;
+    std::vector<double> resends;
+  };
+  std::vector<Variant> variants = {{Delivery::Reliable, false, {}, {}},
+                                   {Delivery::BestEffort, false, {}, {}},
+                                   {Delivery::Reliable, true, {}, {}},
+                                   {Delivery::BestEffort, true, {}, {}}};
+  std::size_t sample_bytes = 0;
   if (options.wants("pingpong")) {
-    progress("DDS ping-pong with an echo process");
-    pingpong = run_pingpong(options, dds, self.string());
-  }
-  if (options.wants("scenario")) {
-    progress("lockstep scenario through trep_launch");
-    // The graph of trajectory, controller and plant; then the same with the logger recording it.
-    scenario = run_scenario(build_dir, dds.domain_id + 1, false);
-    scenario_logged = run_scenario(build_dir, dds.domain_id + 1, true);
-  }
-
-  std::string domains = std::to_string(dds.domain_id);
-  if (options.wants("scenario")) domains += " / " + std::to_string(dds.domain_id + 1);
-  std::printf("\nTREP-R latency budget (%u CPUs, domain %s)\n\n", std::thread::hardware_concurrency(),
-              domains.c_str());
-  std::printf("  %-26s %9s %10s %10s %10s %10s\n", "part", "samples", "mean", "median", "p99", "max");
-  char note[200];
-  if (pingpong) {
-    std::snprintf(note, sizeof note, "PlantState %zu B, stream_writer/reader, echo from its listener",
-                  pingpong->sample_bytes);
-    print_row("1 DDS ping-pong RTT", pingpong->rtt_us, 1, "us", note);
-  }
-  if (loop && options.wants("plant")) {
-    std::snprintf(note, sizeof note,
-                  "SimbodyPlant::step, accuracy %.0e, %.0f ms, pivs closed loop (max|x_b| %.3f mm)", loop->accuracy,
-                  loop->period_s * 1e3, loop->max_abs_base_x_m * 1e3);
-    print_row("2 plant step", loop->step_us, 1, "us", note);
-  }
-  if (velocity_loop) {
-    std::snprintf(note, sizeof note, "SimbodyPlant::step_velocity (joint rate servo), pivs_velocity closed loop "
-                  "(max|x_b| %.3f mm, max tip error %.3f mm, %zu torque-limited periods)",
-                  velocity_loop->max_abs_base_x_m * 1e3, velocity_loop->max_tip_error_m * 1e3,
-                  velocity_loop->limited_periods);
-    print_row("2b plant step_velocity", velocity_loop->step_us, 1, "us", note);
-  }
-  auto print_work = [](const char* part, const PlantWork& w) {
-    std::printf("  %-26s %9s %10.1f realizations/period (max %lld), %.2f integrator steps/period, %lld rejected, "
-                "%llu heap allocations\n",
-                part, "", w.realizations_per_period, static_cast<long long>(w.max_realizations), w.steps_per_period,
-                static_cast<long long>(w.rejected_steps), static_cast<unsigned long long>(w.allocations));
-  };
-  if (loop && options.wants("plant")) print_work("  step work", loop->work);
-  if (velocity_loop) print_work("  step_velocity work", velocity_loop->work);
-  if (law) {
-    std::snprintf(note, sizeof note, "pivs_torque over %zu scenario states; clock reads ~%.0f ns included",
-                  law->distinct_states, law->timer_overhead_ns);
-    print_row("3 control law", law->ns, 0, "ns", note);
-    std::printf("  %-26s %9s %10llu\n", "  heap allocations", "", static_cast<unsigned long long>(law->allocations));
-  }
-  if (scenario) {
-    std::printf("  %-26s %9llu %10.1f %10s %10s %10s  %-3s %s\n", "4 scenario step (lockstep)",
-                static_cast<unsigned long long>(scenario->steps), scenario->step_us(), "-", "-", "-", "us",
-                "mean: plant's loop wall / steps (excludes start-up)");
-    std::printf("  %-26s %9s %10.3f s plant loop, %.3f s launcher run, %.3f s whole trep_launch\n",
-                "  wall", "", scenario->plant_wall_s, scenario->launcher_wall_s, scenario->process_wall_s);
-    std::printf("  %-26s %9llu %10.1f %10s %10s %10s  %-3s %s\n", "4b same, logger recording",
-                static_cast<unsigned long long>(scenario_logged->steps), scenario_logged->step_us(), "-", "-", "-", "us",
-                "mean; the logger reads state, command and diagnostics");
-  }
-  std::printf("\n");
-
-  if (scenario) {
-    const double simulated_s = scenario->steps * model.control_period_s;
-    std::printf("  scenario real-time factor      %8.2f  (%.3f s simulated / %.3f s wall)\n",
-                simulated_s / scenario->plant_wall_s, simulated_s, scenario->plant_wall_s);
-  }
-  std::optional<double> ratio;
-  if (scenario && pingpong && loop && law && options.wants("plant")) {
-    // The scenario yields only a mean (loop wall / steps), so the ratio compares means; the
-    // median-based figure is printed beside it.
-    const double budget_us = pingpong->rtt_us.mean + loop->step_us.mean + law->ns.mean * 1e-3;
-    const double budget_median_us = pingpong->rtt_us.median + loop->step_us.median + law->ns.median * 1e-3;
-    ratio = scenario->step_us() / budget_us;
-    std::printf("  budget RTT + plant + law       %8.2f us (means: %.2f + %.2f + %.3f)\n", budget_us,
-                pingpong->rtt_us.mean, loop->step_us.mean, law->ns.mean * 1e-3);
-    std::printf("  scenario step / budget         %8.3f  (against the medians' sum %.2f us: %.3f)\n", *ratio,
-                budget_median_us, scenario->step_us() / budget_median_us);
+    measured(figures, {"raw_pingpong_rtt_us"}, Target::none(), [&] {
+      for (int r = 0; r < reps; ++r) {
+        progress("DDS ping-pong (4 variants), repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
+        for (Variant& v : variants) {
+          const PingPongRun run = run_pingpong_once(options, domain(0), v.delivery, v.logger_role, self.string());
+          v.rtt_us.push_back(run.rtt_us);
+          v.resends.push_back(static_cast<double>(run.resends));
+          sample_bytes = run.sample_bytes;
+        }
+      }
+      const std::string how = "state -> command -> state, each written from the other side's reader listener (as in "
+                              "lockstep), trep/plant/state (" + std::to_string(sample_bytes) +
+                              " B) and trep/controller/command with the graph's QoS profiles";
+      for (const Variant& v : variants) {
+        const std::string node = v.logger_role ? "loop_rtt_us" : "raw_pingpong_rtt_us";
+        figures[node][delivery_name(v.delivery)] = stats_figure(
+            p50_p99_mean(v.rtt_us), "us", v.logger_role, Target::none(), "p50",
+            how + (v.logger_role ? "; a logger-role participant also reads state and command (the state writer's "
+                                   "matched readers of a run with the logger: controller and logger)"
+                                 : "; the state writer's only reader is the controller's (a run without the logger)") +
+                (v.delivery == Delivery::BestEffort ? "; best-effort readers (resends after a loss: " +
+                                                          number_text(spread_of(v.resends).max) + " at most)"
+                                                    : ""));
+      }
+      for (const Delivery d : {Delivery::Reliable, Delivery::BestEffort}) {
+        const Variant& raw = variants[d == Delivery::Reliable ? 0 : 1];
+        const Variant& loop = variants[d == Delivery::Reliable ? 2 : 3];
+        std::vector<double> ratio;
+        for (std::size_t i = 0; i < raw.rtt_us.size(); ++i) ratio.push_back(loop.rtt_us[i].mean / raw.rtt_us[i].mean);
+        figures["loop_rtt_ratio"][delivery_name(d)] = scalar_figure(
+            spread_of(ratio), "", true, Target::none(),
+            "loop_rtt_us / raw_pingpong_rtt_us, means of the same repetition: what the logger's reader adds to a round trip");
+      }
+    });
   }
 
-  auto target = [](const std::string& label, const std::string& value, const std::string& status) {
-    std::printf("    %-34s %12s   %s\n", label.c_str(), value.c_str(), status.c_str());
-  };
-  auto fixed = [](double v, int decimals, const char* unit) {
-    char text[64];
-    std::snprintf(text, sizeof text, "%.*f%s", decimals, v, unit);
-    return std::string(text);
-  };
-  std::printf("\n  targets\n");
-  const std::string ratio_label = "scenario step / budget <= " + fixed(kRatioTarget, 1, "");
-  if (ratio) {
-    target(ratio_label, fixed(*ratio, 3, ""), verdict(*ratio <= kRatioTarget));
-  } else {
-    target(ratio_label, "n/a", "(needs all four parts)");
+  std::vector<LockstepRun> lockstep[2];  // logger off, on
+  if (options.wants("lockstep")) {
+    measured(figures, {"lockstep_step_us"}, Target::none(), [&] {
+      for (int r = 0; r < reps; ++r) {
+        for (const bool with_logger : {false, true}) {
+          progress(std::string("lockstep scenario (pivs) through trep_launch, logger ") + (with_logger ? "on" : "off") +
+                   ", repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
+          lockstep[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger));
+        }
+      }
+      for (const bool with_logger : {false, true}) {
+        const char* key = with_logger ? "logger_on" : "logger_off";
+        std::vector<double> step, rtf;
+        for (const LockstepRun& run : lockstep[with_logger]) {
+          step.push_back(run.step_us());
+          rtf.push_back(static_cast<double>(run.steps) * model.control_period_s / run.loop_wall_s);
+        }
+        const std::string how = "the plant's loop wall time (its running to stopping reports on trep/lifecycle, DDS "
+                                "source timestamps) / the run's " + std::to_string(lockstep[with_logger].front().steps) +
+                                " periods (metrics.json)";
+        figures["lockstep_step_us"][key] = scalar_figure(spread_of(step), "us", with_logger, Target::none(), how);
+        figures["lockstep_rtf"][key] = scalar_figure(
+            spread_of(rtf), "", with_logger,
+            Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"),
+            "simulated time / the plant's loop wall time");
+      }
+    });
   }
-  if (law) {
-    target("law median <= " + fixed(kLawTargetNs * 1e-3, 0, " us"), fixed(law->ns.median * 1e-3, 3, " us"),
-           verdict(law->ns.median <= kLawTargetNs));
-    target("law heap allocations == 0", std::to_string(law->allocations), verdict(law->allocations == 0));
-  }
-  if (loop && options.wants("plant"))
-    target("plant step ~" + fixed(kPlantReferenceUs, 0, " us") + " (reference)", fixed(loop->step_us.median, 2, " us"),
-           fixed(100.0 * (loop->step_us.median / kPlantReferenceUs - 1.0), 0, "% vs reference"));
-  if (velocity_loop) {
-    const double budget_us = kVelocityStepShare * model.control_period_s * 1e6;
-    target("step_velocity p99 <= " + fixed(budget_us, 0, " us") + " (30 % of the period)",
-           fixed(velocity_loop->step_us.p99, 1, " us"), verdict(velocity_loop->step_us.p99 <= budget_us));
+  const auto all_reps = [&](std::size_t n) { return n == static_cast<std::size_t>(reps); };
+  if (all_reps(local.size()) && all_reps(variants[0].rtt_us.size()) && all_reps(variants[2].rtt_us.size()) &&
+      all_reps(lockstep[0].size()) && all_reps(lockstep[1].size())) {
+    for (const bool with_logger : {false, true}) {
+      // Means throughout: the step is one (loop wall / periods). Pairs figures of the same repetition.
+      const Variant& pingpong = variants[with_logger ? 2 : 0];
+      std::vector<double> ratio;
+      for (int r = 0; r < reps; ++r) {
+        const double budget_us = pingpong.rtt_us[r].mean + local[r].plant_step_us.mean + local[r].law("pivs").ns.mean * 1e-3;
+        ratio.push_back(lockstep[with_logger][r].step_us() / budget_us);
+      }
+      figures["lockstep_budget_ratio"][with_logger ? "logger_on" : "logger_off"] = scalar_figure(
+          spread_of(ratio), "", with_logger, Target::at_most(1.3, "issue 12"),
+          std::string("lockstep_step_us / (reliable ping-pong + plant step + law), means; the ping-pong with the same "
+                      "matched state readers: ") + (with_logger ? "loop_rtt_us" : "raw_pingpong_rtt_us"));
+    }
   }
 
-  if (!every_law.empty()) {
-    std::printf("\n  every law through compute_command (%ld calls each over the scenario's states)\n", options.law_calls);
-    std::printf("  %-16s %10s %10s %10s %12s   %s\n", "law", "mean ns", "median ns", "p99 ns", "allocations",
-                "target median <= 2 us, 0 allocations");
-    for (const auto& [name, r] : every_law)
-      std::printf("  %-16s %10.0f %10.0f %10.0f %12llu   %s\n", name.c_str(), r.ns.mean, r.ns.median, r.ns.p99,
-                  static_cast<unsigned long long>(r.allocations),
-                  verdict(r.ns.median <= kEveryLawTargetNs && r.allocations == 0));
+  if (options.wants("mcap")) {
+    measured(figures, {"mcap_writer_mb_s"}, Target::none(), [&] {
+      std::vector<double> mb_s;
+      for (int r = 0; r < reps; ++r) {
+        progress("MCAP writer (trep_mcap_bench), repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
+        mb_s.push_back(run_mcap_once(build_dir, options.quick));
+      }
+      figures["mcap_writer_mb_s"] = scalar_figure(
+          spread_of(mb_s), "MB/s", std::nullopt, Target::none(),
+          "trep_mcap_bench: 200 B PlantState-like messages into zstd (level 1) chunks of 1 MiB, payload MB/s");
+    });
   }
 
-  std::vector<std::string> leftovers = trep::shm_port_files(dds.domain_id);
-  if (options.wants("scenario")) {
-    const std::vector<std::string> more = trep::shm_port_files(dds.domain_id + 1);
-    leftovers.insert(leftovers.end(), more.begin(), more.end());
+  if (options.wants("recorder")) {
+    const Target target = Target::at_least(kRecorderTargetMultiple * kScenarioRate_msg_s,
+                                           "50x the scenario's 3000 msg/s, trep_logger_flood_bench's target");
+    for (const bool best_effort : {false, true}) {
+      const char* key = best_effort ? "best_effort" : "reliable";
+      measured(figures, {"recorder_max_msg_s", key}, target, [&] {
+        std::vector<double> rate;
+        json attempts = json::array();
+        for (int r = 0; r < reps; ++r) {
+          progress(std::string("recorder flood (trep_logger_flood_bench), ") + key + ", repetition " +
+                   std::to_string(r + 1) + " of " + std::to_string(reps));
+          if (const std::optional<double> msg_s =
+                  run_recorder_once(build_dir, domain(2), best_effort, options.quick ? 2.0 : 5.0, attempts))
+            rate.push_back(*msg_s);
+        }
+        if (rate.empty()) throw std::runtime_error("no flood was recorded without a drop: " + attempts.dump());
+        json f = scalar_figure(spread_of(rate), "msg/s", true, target,
+                               std::string("the highest state-topic flood rate a ") + key +
+                                   " trep_logger recorded without a drop (asked for 50x, then 35x, 20x, 10x)");
+        f["attempts"] = attempts;
+        figures["recorder_max_msg_s"][key] = f;
+      });
+    }
   }
-  // Our own participant is gone only after run_pingpong returned, so this sees the final state.
+
+  if (options.wants("realtime")) {
+    for (const bool loaded : {false, true}) {
+      const char* key = loaded ? "one_core_loaded" : "quiet";
+      measured(figures, {"rt_jitter_us", key}, Target::none(), [&] {
+        progress(std::string("real time: sim plant at 1 kHz for ") + number_text(options.rt_seconds) + " s beside cyclictest, " +
+                 (loaded ? "one core loaded by stress-ng" : "quiet"));
+        const RealtimeRun run =
+            run_realtime_once(build_dir, domain(3), options.rt_seconds, model.control_period_s, options.rt_priority, loaded);
+        auto one = [](double v) { return Spread{1, v, v, v}; };
+        const std::vector<std::pair<std::string, Spread>> jitter = {
+            {"p50", one(run.jitter_us.median)}, {"p99", one(run.jitter_us.p99)}, {"max", one(run.jitter_us.max)}};
+        const std::string where = loaded ? "; with `stress-ng --cpu 1` beside it"
+                                         : "; no stress-ng (the machine's own load: machine.load_average_*)";
+        figures["rt_jitter_us"][key] = stats_figure(
+            jitter, "us", true,
+            loaded ? Target::none() : Target::at_most(2 * run.cyclictest_us.p99, "2x cyclictest's p99 in the same run, issue 12"),
+            "p99",
+            "|interval - period| between the sim plant's consecutive states (source timestamps in the logger's log), pivs, " +
+                std::to_string(run.periods) + " periods" + where);
+        figures["rt_late_fraction"][key] = scalar_figure(
+            one(run.late_fraction), "", true,
+            loaded ? Target::none() : Target::at_most(0.005, "0.5 % with SCHED_FIFO, issue 12"),
+            "periods that held the previous command (metrics.json late_periods " + std::to_string(run.late_periods) +
+                " / " + std::to_string(run.periods) + "; " + std::to_string(run.late_in_first_second) +
+                " of them in the first second)" + where +
+                (run.safe_stop_t_s ? "; the plant's safe stop latched at t = " + number_text(*run.safe_stop_t_s) + " s" : ""));
+        figures["cyclictest_us"][key] = stats_figure(
+            {{"p50", one(run.cyclictest_us.p50)}, {"p99", one(run.cyclictest_us.p99)}, {"max", one(run.cyclictest_us.max)}},
+            "us", std::nullopt, Target::none(), "p99",
+            "cyclictest -p 90 -m -i 1000 wake-up latency, over the same run" + where);
+        figures["rt_scheduling"][key] = run.scheduling;
+      });
+    }
+  }
+
+  if (options.wants("bridge")) {
+    measured(figures, {"bridge_rt"}, Target::none(), [&] {
+      progress("real time of the hardware bridge (trep_bridge_bench), " + number_text(options.rt_seconds) + " s per scheduling");
+      const long seconds = static_cast<long>(std::max(options.rt_seconds, 3.0));
+      json bridge = run_json_child("trep_bridge_bench",
+                                   {(build_dir / "bench/trep_bridge_bench").string(), "--duration", std::to_string(seconds),
+                                    "--domain", std::to_string(dds.domain_id + 4), "--bin-dir", build_dir.string()},
+                                   std::chrono::seconds(seconds * 8 + 300), /*nonzero_ok=*/true);
+      if (bridge.empty()) throw std::runtime_error("trep_bridge_bench measured nothing (both of its runs failed)");
+      auto one = [](const json& v) { return Spread{1, v.get<double>(), v.get<double>(), v.get<double>()}; };
+      auto triple = [&](const json& p) {
+        return std::vector<std::pair<std::string, Spread>>{{"p50", one(p.at("p50"))}, {"p99", one(p.at("p99"))},
+                                                           {"max", one(p.at("max"))}};
+      };
+      json converted = json::object();
+      for (auto it = bridge.begin(); it != bridge.end(); ++it) {
+        const json& r = it.value();
+        const bool fifo = it.key() == "sched_fifo";
+        const std::string how = std::string(fifo ? "SCHED_FIFO" : "normal scheduling") + ", " +
+                                std::to_string(r.at("periods").get<long>()) + " periods (trep_bridge_bench, no logger)";
+        json& node = converted[it.key()];
+        node["jitter_us"] = stats_figure(
+            triple(r.at("bridge_jitter_us")), "us", false,
+            fifo ? Target::at_most(2 * r.at("cyclictest_us").at("p99").get<double>(), "2x cyclictest's p99 in the same run, issue 12")
+                 : Target::none(),
+            "p99", "the bridge's period jitter on the emulated robot's packets, " + how);
+        node["sensor_to_command_us"] = stats_figure(triple(r.at("bridge_latency_us")), "us", false, Target::none(), "p99",
+                                                    "sensor packet in to command packet out, " + how);
+        node["late_fraction"] = scalar_figure(
+            one(r.at("late_fraction")), "", false,
+            fifo ? Target::at_most(0.005, "0.5 % with SCHED_FIFO, issue 12") : Target::none(),
+            "periods the plant held the previous command, " + how + "; final: " + r.value("bridge_final_reason", ""));
+        node["cyclictest_us"] = stats_figure(triple(r.at("cyclictest_us")), "us", std::nullopt, Target::none(), "p99",
+                                             "cyclictest over the same run");
+      }
+      bridge = converted;
+      figures["bridge_rt"] = bridge;
+    });
+  }
+
+  machine["load_average_at_end"] = load_average();
+  out["bench"]["duration_s"] = std::chrono::duration<double>(Clock::now() - started).count();
+  out["machine"] = machine;
+  for (auto it = figures.begin(); it != figures.end(); ++it) out[it.key()] = it.value();
+
+  std::vector<std::pair<std::string, const json*>> all;
+  collect_figures(figures, "", all);
+  std::vector<std::string> missed;
+  for (const auto& [path, f] : all)
+    if (f->at("pass") == false) missed.push_back(path);
+  out["bench"]["missed_targets"] = missed;
+
+  print_figures(figures);
+  std::printf("\nmachine: %s, %u cores, %s; load average %s at the start, %s at the end; %.0f s\n",
+              machine["cpu_model"].get<std::string>().c_str(), machine["cores"].get<unsigned>(),
+              machine["kernel"].get<std::string>().c_str(), machine["load_average_at_start"].dump().c_str(),
+              machine["load_average_at_end"].dump().c_str(), out["bench"]["duration_s"].get<double>());
+  std::printf("%zu target(s) missed%s\n", missed.size(), missed.empty() ? "" : (": " + json(missed).dump()).c_str());
+  if (!options.json_file.empty()) {
+    const fs::path path = fs::absolute(options.json_file);
+    if (path.has_parent_path()) fs::create_directories(path.parent_path());
+    std::ofstream file(path);
+    file << out.dump(2) << "\n";
+    if (!file) throw std::runtime_error("cannot write " + path.string());
+    std::printf("figures written to %s\n", path.string().c_str());
+  }
+  std::vector<std::string> leftovers;
+  for (int i = 0; i < kDomainsUsed; ++i) {
+    const std::vector<std::string> files = trep::shm_port_files(dds.domain_id + i);
+    leftovers.insert(leftovers.end(), files.begin(), files.end());
+  }
   if (!leftovers.empty())
-    std::printf("\n  warning: %zu Fast DDS port file(s) of the bench's domains left in /dev/shm (e.g. %s)\n",
-                leftovers.size(), leftovers.front().c_str());
+    std::printf("warning: %zu Fast DDS port file(s) of the bench's domains left in /dev/shm (e.g. %s)\n", leftovers.size(),
+                leftovers.front().c_str());
   std::fflush(stdout);
-  return 0;
+  return options.strict && !missed.empty() ? 1 : 0;
 }
 
 }  // namespace
@@ -664,29 +1354,62 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
 int main(int argc, char** argv) {
   trep::Shutdown::install();
   CLI::App app{
-      "TREP-R benchmark: DDS round trip, plant step and control law timed alone, next to the lockstep "
-      "scenario's time per control step (prints figures and targets)"};
+      "TREP-R benchmark (issue 12): the lockstep budget (listener-to-listener DDS ping-pong, plant step, law) "
+      "against the lockstep scenario, the recorder and its MCAP writer, and 1 kHz real time beside cyclictest, "
+      "quiet and with one core under stress-ng. Prints every figure with its target; --json writes them. "
+      "Exit 0 once the figures are written, whatever they are (--strict: 1 if a target was missed); 2 on an error."};
   trep::CommonOptions common;
   common.domain_id = 150;
   trep::add_common_options(app, common);
-  app.get_option("--domain")->description(
-      "private DDS domain of the ping-pong; the scenario uses domain + 1 (default 150)");
-  app.get_option("--qos")->description(
-      "Fast DDS QoS XML profiles of the ping-pong (default: $TREP_QOS_FILE or deploy/qos.xml)");
+  app.get_option("--domain")->description("first of the 5 private DDS domains the bench uses (default 150: 150-154)");
   app.get_option("--model")->description(
       "TREP-R model YAML of the plant and law parts (default: model/trep_r.yaml; the scenario uses "
       "deploy/scenario.yaml's)");
   BenchOptions options;
-  app.add_option("--round-trips", options.round_trips, "timed ping-pong round trips (default 5000)")
+  app.add_option("--json", options.json_file, "write every figure to this file, e.g. out/bench/bench.json");
+  app.add_flag("--quick", options.quick,
+               "for development: 2 repetitions, 10 s of real time, fewer round trips and law calls (not for the README)");
+  app.add_flag("--strict", options.strict, "exit 1 if a figure missed its target (default: exit 0 once written)");
+  std::optional<int> repetitions;
+  std::optional<double> rt_seconds;
+  app.add_option("--repetitions", repetitions, "repetitions of every timing figure (default 5, --quick 2)")
+      ->check(CLI::Range(1, 100));
+  app.add_option("--rt-seconds", rt_seconds, "seconds of each real-time run (default 60, --quick 10)")
+      ->check(CLI::Range(3.0, 3600.0));
+  app.add_option("--round-trips", options.round_trips, "timed ping-pong round trips per run (default 5000, --quick 2000)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--warmup", options.warmup, "untimed round trips first (default 500)")->check(CLI::NonNegativeNumber);
-  app.add_option("--law-calls", options.law_calls, "timed control-law calls (default 1000000)")
+  app.add_option("--law-calls", options.law_calls, "timed calls of each law (default 1000000, --quick 200000)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--only", options.only, "run only these parts: pingpong, plant, law, scenario (comma-separated)")
-      ->check(CLI::IsMember({"pingpong", "plant", "law", "scenario"}))
+  app.add_option("--rt-priority", options.rt_priority,
+                 "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
+      ->check(CLI::Range(0, 98));
+  app.add_option("--only", options.only,
+                 "run only these parts: plant, law, pingpong, lockstep, mcap, recorder, realtime, bridge (comma-separated)")
+      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "mcap", "recorder", "realtime", "bridge"}))
       ->delimiter(',');
-  app.add_flag("--echo", options.echo, "internal: run as the ping-pong echo peer")->group("");
+  std::string role, reliability = "reliable";
+  int command_readers = 1;
+  app.add_option("--role", role, "internal: run as a ping-pong peer (controller or logger)")
+      ->check(CLI::IsMember({"controller", "logger"}))
+      ->group("");
+  app.add_option("--reliability", reliability, "internal: the peer's readers (reliable or best_effort)")->group("");
+  app.add_option("--command-readers", command_readers, "internal: command readers the controller role waits for")
+      ->group("");
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_bench")) return *code;
-  if (options.echo) return trep::run_main("trep_bench_echo", common, [&] { return run_echo(common.dds()); });
+  if (!role.empty()) {
+    return trep::run_main("trep_bench_" + role, common, [&] {
+      const Delivery delivery = parse_delivery(reliability);
+      return role == "controller" ? run_controller_role(common.dds(), delivery, command_readers)
+                                  : run_logger_role(common.dds(), delivery);
+    });
+  }
+  if (options.quick) {
+    options.repetitions = 2;
+    options.rt_seconds = 10;
+    if (!app.count("--round-trips")) options.round_trips = 2000;
+    if (!app.count("--law-calls")) options.law_calls = 200000;
+  }
+  if (repetitions) options.repetitions = *repetitions;
+  if (rt_seconds) options.rt_seconds = *rt_seconds;
   return trep::run_main("trep_bench", common, [&] { return run_bench(options, common); });
 }

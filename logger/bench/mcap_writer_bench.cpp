@@ -6,8 +6,10 @@
 // compression sees realistic data. The generator runs inside the timed loop (it costs a few
 // multiplies per double), so the figure is a slight underestimate of the writer alone.
 // Prints payload MB/s (payload bytes / wall time from opening the writer to the completed,
-// renamed file), messages/s, file size and compression ratio. Not a test.
+// renamed file), messages/s, file size and compression ratio; --json writes them to a file too
+// (trep_bench reads it). Not a test.
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -86,6 +89,7 @@ int main(int argc, char** argv) {
   std::uint64_t period_ns = 1000;
   std::size_t chunk_size = 1 << 20;
   int zstd_level = 1;
+  std::string json_file;
   app.add_option("--messages", messages, "number of messages")->check(CLI::PositiveNumber);
   app.add_option("--size", size, "payload bytes per message")->check(CLI::Range(std::size_t{1}, std::size_t{1} << 24));
   app.add_option("--compression", compression, "chunk compression")->check(CLI::IsMember({"zstd", "lz4", "none"}));
@@ -95,6 +99,7 @@ int main(int argc, char** argv) {
   app.add_option("--period-ns", period_ns, "log time step between messages");
   app.add_option("--chunk-size", chunk_size, "WriterOptions::chunk_size_bytes")->check(CLI::PositiveNumber);
   app.add_option("--zstd-level", zstd_level, "WriterOptions::zstd_level");
+  app.add_option("--json", json_file, "also write the figures to this JSON file (written only if the read-back verifies)");
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_mcap_bench")) return *code;
 
   fs::path dir;
@@ -164,6 +169,15 @@ int main(int argc, char** argv) {
       rc = 1;
     } else {
       std::printf("verified         message count matches\n");
+      if (!json_file.empty()) {
+        std::ofstream json(json_file);
+        json << fmt::format(
+            "{{\"compression\": \"{}\", \"messages\": {}, \"message_bytes\": {}, \"write_s\": {:.9g}, "
+            "\"write_mb_s\": {:.9g}, \"write_msg_s\": {:.9g}, \"file_bytes\": {}, \"read_mb_s\": {:.9g}}}\n",
+            compression, messages, size, write_s, payload / 1e6 / write_s, static_cast<double>(messages) / write_s,
+            file_bytes, payload / 1e6 / read_s);
+        if (!json) throw std::runtime_error("cannot write " + json_file);
+      }
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trep_mcap_bench: %s\n", e.what());

@@ -1,7 +1,7 @@
 // trep_logger_flood_bench: floods a real trep_logger process with PlantState samples (or, with
 // --mix, state, command and diagnostics in turn) at a multiple of the scenario's message rate and
-// reports what it recorded: messages/s, drops, file size and compression ratio. A benchmark
-// (prints figures), not a test.
+// reports what it recorded: messages/s, drops, file size and compression ratio (--json: to a file
+// too, for trep_bench). A benchmark (prints figures), not a test.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <trepPubSubTypes.h>
@@ -100,7 +100,7 @@ void print_gaps(const std::set<std::uint64_t>& seqs, std::uint64_t sent) {
 }
 
 int run(double multiple, double duration_s, int domain, const std::string& compression, bool best_effort, bool mix,
-        const trep::CommonOptions& common) {
+        const std::string& json_file, const trep::CommonOptions& common) {
   const fs::path build_dir = fs::canonical("/proc/self/exe").parent_path().parent_path();
   const trep::TempDir tmp("trep_flood");
   const fs::path dir = tmp.path();
@@ -195,6 +195,15 @@ int run(double multiple, double duration_s, int domain, const std::string& compr
               static_cast<unsigned long long>(file_bytes), static_cast<unsigned long long>(payload_bytes),
               file_bytes ? static_cast<double>(payload_bytes) / file_bytes : 0.0,
               static_cast<unsigned long long>(info.messages), info.complete ? "yes" : "NO");
+  if (!json_file.empty()) {
+    std::ofstream json(json_file);
+    json << fmt::format(
+        "{{\"recorder\": \"{}\", \"mix\": {}, \"requested_msg_s\": {:.9g}, \"sent\": {}, \"wall_s\": {:.9g}, "
+        "\"sent_msg_s\": {:.9g}, \"recorded\": {}, \"drops\": {}, \"file_bytes\": {}, \"complete\": {}}}\n",
+        best_effort ? "best_effort" : "reliable", mix, kScenarioRate_msg_s * multiple, sent, wall_s, sent / wall_s,
+        sent - drops, drops, file_bytes, info.complete);
+    if (!json) throw std::runtime_error("cannot write " + json_file);
+  }
   std::ifstream logger_out(dir / "logger.out");
   for (std::string line; std::getline(logger_out, line);) std::printf("  | %s\n", line.c_str());
   if (const auto leftovers = trep::shm_port_files(domain); !leftovers.empty())
@@ -222,7 +231,9 @@ int main(int argc, char** argv) {
   app.add_flag("--best-effort", best_effort, "run the recorder with --best-effort (default: reliable, as in lockstep)");
   bool mix = false;
   app.add_flag("--mix", mix, "flood state, command and diagnostics in turn, the scenario's mix (default: the state only)");
+  std::string json_file;
+  app.add_option("--json", json_file, "also write the figures to this JSON file");
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_logger_flood_bench")) return *code;
   return trep::run_main("trep_logger_flood_bench", common,
-                        [&] { return run(multiple, duration_s, domain, compression, best_effort, mix, common); });
+                        [&] { return run(multiple, duration_s, domain, compression, best_effort, mix, json_file, common); });
 }
