@@ -1362,6 +1362,8 @@ int main(int argc, char** argv) {
   common.domain_id = 150;
   trep::add_common_options(app, common);
   app.get_option("--domain")->description("first of the 5 private DDS domains the bench uses (default 150: 150-154)");
+  // Every run of the bench has a graph id of its own; the roles get theirs from it.
+  app.get_option("--graph")->group("");
   app.get_option("--model")->description(
       "TREP-R model YAML of the plant and law parts (default: model/trep_r.yaml; the scenario uses "
       "deploy/scenario.yaml's)");
