@@ -74,6 +74,7 @@ constexpr double kRecorderTargetMultiple = 50.0;
 constexpr const char* kPlantParticipant = "trep_plant_sim";
 
 struct BenchOptions {
+  std::string command_line;  // as run, for the record
   bool quick = false;
   bool strict = false;
   std::string json_file;
@@ -1032,7 +1033,8 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   const auto started = Clock::now();
 
   json out;
-  out["bench"] = {{"started_utc", utc_now()},
+  out["bench"] = {{"command", options.command_line},
+                  {"started_utc", utc_now()},
                   {"quick", options.quick},
                   {"repetitions", reps},
                   {"domains", {dds.domain_id, dds.domain_id + kDomainsUsed - 1}},
@@ -1405,6 +1407,7 @@ int main(int argc, char** argv) {
                                   : run_logger_role(common.dds(), delivery);
     });
   }
+  for (int i = 0; i < argc; ++i) options.command_line += (i ? " " : "") + std::string(argv[i]);
   if (options.quick) {
     options.repetitions = 2;
     options.rt_seconds = 10;
