@@ -148,7 +148,6 @@ json run_json_child(const std::string& name, std::vector<std::string> argv, std:
   return json::parse(in);
 }
 
-// ---------------------------------------------------------------------------------------------
 // Targets and figures
 
 struct Target {
@@ -251,7 +250,6 @@ void measured(json& figures, const std::vector<std::string>& path, const Target&
   }
 }
 
-// ---------------------------------------------------------------------------------------------
 // DDS ping-pong: the lockstep loop's round trip without the plant and the law
 
 enum class Delivery { Reliable, BestEffort };
@@ -657,9 +655,7 @@ std::vector<std::pair<std::string, LawResult>> run_every_law(const trep::model::
   return results;
 }
 
-// ---------------------------------------------------------------------------------------------
 
-// ---------------------------------------------------------------------------------------------
 // The lockstep scenario through the launcher
 
 // The plant's lifecycle reports with their DDS source timestamps (the plant's own clock at the
@@ -727,7 +723,6 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
   return run;
 }
 
-// ---------------------------------------------------------------------------------------------
 // The recorder and its MCAP writer, through their own benches
 
 double run_mcap_once(const fs::path& build_dir, bool quick) {
@@ -758,7 +753,6 @@ std::optional<double> run_recorder_once(const fs::path& build_dir, const trep::d
   return std::nullopt;
 }
 
-// ---------------------------------------------------------------------------------------------
 // Real time: the sim plant at 1 kHz beside cyclictest
 
 // The scheduling a process runs under, from /proc: the highest policy among its threads (a
@@ -919,7 +913,6 @@ RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOpt
   return run;
 }
 
-// ---------------------------------------------------------------------------------------------
 // The run
 
 json machine_json() {
@@ -955,6 +948,7 @@ std::string utc_now() {
 struct LocalRun {
   Stats plant_step_us, plant_velocity_step_us;
   double plant_allocations_per_step = 0, plant_velocity_allocations_per_step = 0;
+  double plant_realizations_per_step = 0, plant_velocity_realizations_per_step = 0;
   std::vector<std::pair<std::string, LawResult>> laws;
   const LawResult& law(const std::string& name) const {
     for (const auto& [n, r] : laws)
@@ -1043,11 +1037,33 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   machine["load_average_at_start"] = load_average();
   json figures;
 
-  // The in-process parts first, before any DDS thread exists, so the allocation counts see only the timed loops.
+  // Each repetition measures the budget's parts and the lockstep runs next to each other, so that
+  // the machine's load (shared, it changes) touches them alike; the ping-pong variants side by side.
+  // The first repetition's in-process parts run before any DDS thread exists: their allocation
+  // counts (global, every thread) see only the timed loops, and are the ones reported.
   std::vector<LocalRun> local;
-  if (options.wants("plant") || options.wants("law")) {
-    for (int r = 0; r < reps; ++r) {
-      progress("plant and laws, repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
+  struct Variant {
+    Delivery delivery;
+    bool logger_role;
+    std::vector<Stats> rtt_us;
+    std::vector<double> resends;
+  };
+  std::vector<Variant> variants = {{Delivery::Reliable, false, {}, {}},
+                                   {Delivery::BestEffort, false, {}, {}},
+                                   {Delivery::Reliable, true, {}, {}},
+                                   {Delivery::BestEffort, true, {}, {}}};
+  std::size_t sample_bytes = 0;
+  std::vector<LockstepRun> lockstep[2];  // logger off, on
+  std::optional<std::string> pingpong_error, lockstep_error;
+  auto failure = [](const std::exception& e) {
+    throw_if_interrupted();
+    progress(e.what());
+    return std::string(e.what());
+  };
+  for (int r = 0; r < reps; ++r) {
+    const std::string of = ", repetition " + std::to_string(r + 1) + " of " + std::to_string(reps);
+    if (options.wants("plant") || options.wants("law")) {
+      progress("plant and laws" + of);
       LocalRun run;
       const ClosedLoop loop = run_closed_loop(model);
       const VelocityLoop velocity = run_velocity_loop(model);
@@ -1056,30 +1072,60 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
       run.plant_allocations_per_step = static_cast<double>(loop.work.allocations) / static_cast<double>(loop.step_us.n);
       run.plant_velocity_allocations_per_step =
           static_cast<double>(velocity.work.allocations) / static_cast<double>(velocity.step_us.n);
+      run.plant_realizations_per_step = loop.work.realizations_per_period;
+      run.plant_velocity_realizations_per_step = velocity.work.realizations_per_period;
       run.laws = run_every_law(model, loop.inputs, options.law_calls);
       local.push_back(std::move(run));
     }
+    if (options.wants("pingpong") && !pingpong_error) {
+      progress("DDS ping-pong (4 variants)" + of);
+      try {
+        for (Variant& v : variants) {
+          const PingPongRun run = run_pingpong_once(options, domain(0), v.delivery, v.logger_role, self.string());
+          v.rtt_us.push_back(run.rtt_us);
+          v.resends.push_back(static_cast<double>(run.resends));
+          sample_bytes = run.sample_bytes;
+        }
+      } catch (const std::exception& e) {
+        pingpong_error = failure(e);
+      }
+    }
+    if (options.wants("lockstep") && !lockstep_error) {
+      try {
+        for (const bool with_logger : {false, true}) {
+          progress(std::string("lockstep scenario (pivs) through trep_launch, logger ") + (with_logger ? "on" : "off") + of);
+          lockstep[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger));
+        }
+      } catch (const std::exception& e) {
+        lockstep_error = failure(e);
+      }
+    }
+  }
+
+  if (!local.empty()) {
     std::vector<Stats> torque, velocity, pivs;
     std::vector<double> plant_alloc, velocity_alloc, law_alloc;
     for (const LocalRun& run : local) {
       torque.push_back(run.plant_step_us);
       velocity.push_back(run.plant_velocity_step_us);
       pivs.push_back(run.law("pivs").ns);
-      plant_alloc.push_back(run.plant_allocations_per_step);
-      velocity_alloc.push_back(run.plant_velocity_allocations_per_step);
-      double worst = 0;
-      for (const auto& [name, r] : run.laws)
-        worst = std::max(worst, static_cast<double>(r.allocations) / static_cast<double>(options.law_calls));
-      law_alloc.push_back(worst);
     }
+    plant_alloc.push_back(local.front().plant_allocations_per_step);
+    velocity_alloc.push_back(local.front().plant_velocity_allocations_per_step);
+    double worst = 0;
+    for (const auto& [name, r] : local.front().laws)
+      worst = std::max(worst, static_cast<double>(r.allocations) / static_cast<double>(options.law_calls));
+    law_alloc.push_back(worst);
     const std::string period = std::to_string(static_cast<int>(model.control_period_s * 1e3)) + " ms";
     figures["plant_step_us"]["torque"] = stats_figure(
         p50_p99_mean(torque), "us", std::nullopt, Target::none(), "p50",
-        "SimbodyPlant::step of one " + period + " period in the pivs closed loop (the scenario's 4 s), alone");
+        "SimbodyPlant::step of one " + period + " period in the pivs closed loop (the scenario's 4 s), alone; " +
+            number_text(local.front().plant_realizations_per_step) + " integrator realizations per step");
     figures["plant_step_us"]["velocity"] = stats_figure(
         p50_p99_mean(velocity), "us", std::nullopt,
         Target::at_most(0.3 * model.control_period_s * 1e6, "30 % of the period, the joint rate servo's target"), "p99",
-        "SimbodyPlant::step_velocity (joint rate servo) in the pivs_velocity closed loop, alone");
+        "SimbodyPlant::step_velocity (joint rate servo) in the pivs_velocity closed loop, alone; " +
+            number_text(local.front().plant_velocity_realizations_per_step) + " integrator realizations per step");
     figures["controller_step_us"] = stats_figure(
         p50_p99_mean(pivs, 1e-3), "us", std::nullopt, Target::at_most(2.0, "every law, README"), "p50",
         "the pivs law through compute_command over the scenario's states, " + std::to_string(options.law_calls) +
@@ -1095,39 +1141,20 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     figures["controller_step_us_by_law"] = by_law;
     figures["allocations_per_step"]["controller"] = scalar_figure(
         spread_of(law_alloc), "allocations", std::nullopt, Target::at_most(0, "none per period, issue 12"),
-        "heap allocations per call of the law that allocates most (every law through compute_command)");
+        "heap allocations per call of the law that allocates most (every law through compute_command; the first "
+        "repetition, before any DDS thread exists)");
     figures["allocations_per_step"]["plant_torque"] = scalar_figure(
         spread_of(plant_alloc), "allocations", std::nullopt, Target::below(156, "reduced from 156, issue 12"),
-        "heap allocations per SimbodyPlant::step (inside Simbody)");
+        "heap allocations per SimbodyPlant::step (inside Simbody; the first repetition)");
     figures["allocations_per_step"]["plant_velocity"] = scalar_figure(
         spread_of(velocity_alloc), "allocations", std::nullopt, Target::below(1540, "reduced from 1540, issue 12"),
-        "heap allocations per SimbodyPlant::step_velocity (inside Simbody)");
+        "heap allocations per SimbodyPlant::step_velocity (inside Simbody; the first repetition)");
   }
 
-  // Ping-pong: the four variants side by side in every repetition, so that a change of the
-  // machine's load over the run touches them alike.
-  struct Variant {
-    Delivery delivery;
-    bool logger_role;
-    std::vector<Stats> rtt_us;
-    std::vector<double> resends;
-  };
-  std::vector<Variant> variants = {{Delivery::Reliable, false, {}, {}},
-                                   {Delivery::BestEffort, false, {}, {}},
-                                   {Delivery::Reliable, true, {}, {}},
-                                   {Delivery::BestEffort, true, {}, {}}};
-  std::size_t sample_bytes = 0;
   if (options.wants("pingpong")) {
-    measured(figures, {"raw_pingpong_rtt_us"}, Target::none(), [&] {
-      for (int r = 0; r < reps; ++r) {
-        progress("DDS ping-pong (4 variants), repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
-        for (Variant& v : variants) {
-          const PingPongRun run = run_pingpong_once(options, domain(0), v.delivery, v.logger_role, self.string());
-          v.rtt_us.push_back(run.rtt_us);
-          v.resends.push_back(static_cast<double>(run.resends));
-          sample_bytes = run.sample_bytes;
-        }
-      }
+    if (pingpong_error) {
+      figures["raw_pingpong_rtt_us"] = failed_figure(*pingpong_error, Target::none());
+    } else {
       const std::string how = "state -> command -> state, each written from the other side's reader listener (as in "
                               "lockstep), trep/plant/state (" + std::to_string(sample_bytes) +
                               " B) and trep/controller/command with the graph's QoS profiles";
@@ -1151,19 +1178,13 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
             spread_of(ratio), "", true, Target::none(),
             "loop_rtt_us / raw_pingpong_rtt_us, means of the same repetition: what the logger's reader adds to a round trip");
       }
-    });
+    }
   }
 
-  std::vector<LockstepRun> lockstep[2];  // logger off, on
   if (options.wants("lockstep")) {
-    measured(figures, {"lockstep_step_us"}, Target::none(), [&] {
-      for (int r = 0; r < reps; ++r) {
-        for (const bool with_logger : {false, true}) {
-          progress(std::string("lockstep scenario (pivs) through trep_launch, logger ") + (with_logger ? "on" : "off") +
-                   ", repetition " + std::to_string(r + 1) + " of " + std::to_string(reps));
-          lockstep[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger));
-        }
-      }
+    if (lockstep_error) {
+      figures["lockstep_step_us"] = failed_figure(*lockstep_error, Target::none());
+    } else {
       for (const bool with_logger : {false, true}) {
         const char* key = with_logger ? "logger_on" : "logger_off";
         std::vector<double> step, rtf;
@@ -1180,7 +1201,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
             Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"),
             "simulated time / the plant's loop wall time");
       }
-    });
+    }
   }
   const auto all_reps = [&](std::size_t n) { return n == static_cast<std::size_t>(reps); };
   if (all_reps(local.size()) && all_reps(variants[0].rtt_us.size()) && all_reps(variants[2].rtt_us.size()) &&
