@@ -17,3 +17,9 @@ add_dependencies(trep_bench trep_launch trep_controller trep_trajectory trep_pla
 add_executable(trep_bridge_bench bridge_bench.cpp)
 target_link_libraries(trep_bridge_bench PRIVATE trep_bench_support trep_dds nlohmann_json::nlohmann_json)
 add_dependencies(trep_bridge_bench trep_launch trep_controller trep_trajectory trep_hw_bridge trep_robot_emulator)
+
+# The statistics and the cyclictest parsing the figures rest on (a unit test; nothing timed).
+add_executable(test_bench_support test_bench_support.cpp)
+target_link_libraries(test_bench_support PRIVATE trep_bench_support GTest::gtest GTest::gtest_main)
+include(GoogleTest)
+gtest_discover_tests(test_bench_support PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
