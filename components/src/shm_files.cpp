@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace trep {
@@ -100,6 +101,35 @@ std::size_t remove_dead_segments(const std::set<std::string>& segments) {
   return remove_files(dead);
 }
 
+namespace {
+// Names of the /dev/shm files some process has mapped or open now (/proc/*/maps and /proc/*/fd):
+// a participant being created opens an existing port file before it takes the port's lock.
+std::set<std::string> shm_files_in_use() {
+  std::set<std::string> names;
+  std::error_code ec;
+  const std::string prefix = kShmDir.string() + "/";
+  for (const auto& proc : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream maps(proc.path() / "maps");
+    for (std::string line; std::getline(maps, line);) {
+      const auto at = line.find(prefix);
+      if (at == std::string::npos) continue;
+      std::string name = line.substr(at + prefix.size());
+      if (const auto deleted = name.find(" (deleted)"); deleted != std::string::npos) name.erase(deleted);
+      names.insert(name);
+    }
+    std::error_code fd_ec;
+    for (const auto& fd : std::filesystem::directory_iterator(proc.path() / "fd", fd_ec)) {
+      std::error_code link_ec;
+      const std::string target = std::filesystem::read_symlink(fd.path(), link_ec).string();
+      if (!link_ec && target.rfind(prefix, 0) == 0) names.insert(target.substr(prefix.size()));
+    }
+  }
+  return names;
+}
+}  // namespace
+
 std::size_t remove_dead_ports(int domain) {
   std::vector<std::filesystem::path> dead;
   std::error_code ec;
@@ -112,6 +142,13 @@ std::size_t remove_dead_ports(int domain) {
     if (port >= 0 && in_domain(port, domain) && name == "fastrtps_port" + std::to_string(port) &&
         !lock_is_free(kShmDir / (name + "_el")))
       return 0;
+  }
+  // Nor while any process has one of the domain's port files mapped or open (a participant that is
+  // starting reuses an existing port file a moment before it locks it).
+  const std::set<std::string> in_use = shm_files_in_use();
+  for (const std::string& name : in_use) {
+    const int port = port_of(name, "fastrtps_port") >= 0 ? port_of(name, "fastrtps_port") : port_of(name, "sem.fastrtps_port");
+    if (port >= 0 && in_domain(port, domain)) return 0;
   }
   const auto now = std::filesystem::file_time_type::clock::now();
   for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
