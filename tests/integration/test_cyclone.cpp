@@ -47,7 +47,7 @@ TEST(Cyclone, ReaderDecodesThePlantStatesTheLoggerRecorded) {
   EXPECT_EQ(cyclone_err.find("invalid"), std::string::npos) << cyclone_err;
 
   const ProgramResult exported =
-      run_program({binary("logger/trep-log"), "export", dir.file("pivs.mcap"), "--topic", "trep/plant/state"});
+      run_program({binary("tools/trep_log/trep-log"), "export", dir.file("pivs.mcap"), "--topic", "trep/plant/state"});
   ASSERT_EQ(exported.status, 0) << exported.err;
   const Csv logged = parse_csv(exported.out);
   const Csv received = parse_csv(read_file(dir.file("cyclone.csv")));
