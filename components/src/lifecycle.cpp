@@ -93,13 +93,6 @@ std::optional<ProcessStatus> GraphStatus::of(const std::string& process) const {
   return it->second;
 }
 
-std::vector<ProcessStatus> GraphStatus::all() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  std::vector<ProcessStatus> out;
-  for (const auto& [name, status] : by_process_) out.push_back(status);
-  return out;
-}
-
 std::vector<std::string> GraphStatus::not_ready(const std::vector<std::string>& names) const {
   std::vector<std::string> out;
   for (const std::string& name : names) {

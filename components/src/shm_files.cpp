@@ -30,6 +30,40 @@ bool in_domain(int port, int domain) {
   return port >= first_port && port < first_port + 250;
 }
 
+std::size_t remove_files(const std::vector<std::filesystem::path>& files) {
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (const auto& f : files) removed += std::filesystem::remove(f, ec) ? 1 : 0;
+  return removed;
+}
+
+// Names of the /dev/shm files some process has mapped or open now (/proc/*/maps and /proc/*/fd):
+// a participant being created opens an existing port file before it takes the port's lock.
+std::set<std::string> shm_files_in_use() {
+  std::set<std::string> names;
+  std::error_code ec;
+  const std::string prefix = kShmDir.string() + "/";
+  for (const auto& proc : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream maps(proc.path() / "maps");
+    for (std::string line; std::getline(maps, line);) {
+      const auto at = line.find(prefix);
+      if (at == std::string::npos) continue;
+      std::string name = line.substr(at + prefix.size());
+      if (const auto deleted = name.find(" (deleted)"); deleted != std::string::npos) name.erase(deleted);
+      names.insert(name);
+    }
+    std::error_code fd_ec;
+    for (const auto& fd : std::filesystem::directory_iterator(proc.path() / "fd", fd_ec)) {
+      std::error_code link_ec;
+      const std::string target = std::filesystem::read_symlink(fd.path(), link_ec).string();
+      if (!link_ec && target.rfind(prefix, 0) == 0) names.insert(target.substr(prefix.size()));
+    }
+  }
+  return names;
+}
+
 }  // namespace
 
 bool lock_is_free(const std::string& lock_file) {
@@ -41,16 +75,6 @@ bool lock_is_free(const std::string& lock_file) {
   return free;
 }
 
-namespace {
-
-std::size_t remove_files(const std::vector<std::filesystem::path>& files) {
-  std::size_t removed = 0;
-  std::error_code ec;
-  for (const auto& f : files) removed += std::filesystem::remove(f, ec) ? 1 : 0;
-  return removed;
-}
-
-}  // namespace
 
 std::vector<std::string> shm_port_files(int domain) {
   std::vector<std::string> found;
@@ -101,34 +125,6 @@ std::size_t remove_dead_segments(const std::set<std::string>& segments) {
   return remove_files(dead);
 }
 
-namespace {
-// Names of the /dev/shm files some process has mapped or open now (/proc/*/maps and /proc/*/fd):
-// a participant being created opens an existing port file before it takes the port's lock.
-std::set<std::string> shm_files_in_use() {
-  std::set<std::string> names;
-  std::error_code ec;
-  const std::string prefix = kShmDir.string() + "/";
-  for (const auto& proc : std::filesystem::directory_iterator("/proc", ec)) {
-    const std::string pid = proc.path().filename().string();
-    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream maps(proc.path() / "maps");
-    for (std::string line; std::getline(maps, line);) {
-      const auto at = line.find(prefix);
-      if (at == std::string::npos) continue;
-      std::string name = line.substr(at + prefix.size());
-      if (const auto deleted = name.find(" (deleted)"); deleted != std::string::npos) name.erase(deleted);
-      names.insert(name);
-    }
-    std::error_code fd_ec;
-    for (const auto& fd : std::filesystem::directory_iterator(proc.path() / "fd", fd_ec)) {
-      std::error_code link_ec;
-      const std::string target = std::filesystem::read_symlink(fd.path(), link_ec).string();
-      if (!link_ec && target.rfind(prefix, 0) == 0) names.insert(target.substr(prefix.size()));
-    }
-  }
-  return names;
-}
-}  // namespace
 
 std::size_t remove_dead_ports(int domain) {
   std::vector<std::filesystem::path> dead;

@@ -213,12 +213,14 @@ int ControllerNode::run_answering() {
     spdlog::info("interrupted while waiting for the graph");
     return 0;
   }
-  if (matched == WaitOutcome::TimedOut)
+  if (matched == WaitOutcome::TimedOut) {
+    const std::vector<std::string> absent = missing();
     throw std::runtime_error(fmt::format("{} of {} command readers and {} of {} diagnostics readers matched within {} s{}",
                                          impl.command_writer.matched(), impl.options.command_readers,
                                          impl.diagnostics_writer.matched(), impl.options.diagnostics_readers,
                                          impl.options.start_timeout_s,
-                                         missing().empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(missing(), ", "))));
+                                         absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))));
+  }
   {
     std::lock_guard<std::mutex> lock(impl.mutex);
     impl.ready = true;

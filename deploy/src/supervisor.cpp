@@ -267,23 +267,13 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   // The process table: one row per process, in start order.
   std::vector<ProcessRow> table;
   GraphRun result;
-  // The graph's DDS processes, the supervisor's own reader included: how many readers each writer
-  // must match before its process starts comes from this and the topic catalog.
   const PlantProcess& plant = plant_process(config.plant);
-  const std::string plant_participant = std::filesystem::path(plant.executable).filename().string();
-  std::vector<std::string> participants = {"trep_launch", "trep_trajectory", dds::kControllerParticipant, plant_participant};
-  if (config.logger) participants.push_back("trep_logger");
-  const std::string peers = fmt::format("{}", fmt::join(participants, ","));
-  auto readers_of = [&](const topics::Topic& topic) {
-    return std::to_string(std::count_if(participants.begin(), participants.end(),
-                                        [&](const std::string& p) { return topics::read_by(topic, p); }));
-  };
   const std::string& clock = run_clock(config, run);
   if (config.logger) {
     result.log_file = (std::filesystem::path(config.output_dir) / (run.name + ".mcap")).string();
     // A simulated lockstep run is logged on the plant's clock, so a viewer replays it at its pace.
     std::vector<std::string> args = {"--out", result.log_file, "--clock",
-                                     clock == "lockstep" && !plant_process(config.plant).hardware ? "sim" : "wall"};
+                                     clock == "lockstep" && !plant.hardware ? "sim" : "wall"};
     if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
     // Started first and stopped last, so it records the whole run.
     table.push_back({"logger", "trep_logger", command("logger/trep_logger", args), false, false, true});
@@ -292,19 +282,15 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
   table.push_back({"trajectory", "trep_trajectory", command("trajectory/trep_trajectory", trajectory_args)});
-  std::vector<std::string> controller_args = {
-      "--law", run.law, "--command-readers", readers_of(topics::kCommand), "--diagnostics-readers",
-      readers_of(topics::kDiagnostics), "--estimate-readers", readers_of(topics::kBaseEstimate), "--peers", peers,
-      "--start-timeout",
-      fmt::format("{}", config.start_timeout_s)};
+  std::vector<std::string> controller_args = {"--law", run.law, "--start-timeout", fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   // The other half of a real-time loop: scheduled like the plant (one step below it).
   if (clock == "realtime" && config.rt_priority > 0)
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
+  const std::size_t controller_row = table.size();
   table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args)});
 
-  std::vector<std::string> plant_args = {"--clock", clock, "--expect-readers", readers_of(topics::kPlantState), "--peers", peers,
-                                         "--start-timeout", fmt::format("{}", config.start_timeout_s),
+  std::vector<std::string> plant_args = {"--clock", clock, "--start-timeout", fmt::format("{}", config.start_timeout_s),
                                          "--rt-priority", std::to_string(config.rt_priority)};
   if (plant.hardware) {
     const HwConfig& hw = config.hw;
@@ -329,7 +315,26 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
     if (!robot.empty()) plant_args.insert(plant_args.end(), {"--robot", robot});
     if (!bind.empty()) plant_args.insert(plant_args.end(), {"--bind", bind});
   }
-  table.push_back({plant.name, plant_participant, command(plant.executable, plant_args), true, true});
+  const std::size_t plant_row = table.size();
+  // Its participant is named as its executable (trep_plant_sim, trep_hw_bridge).
+  table.push_back({plant.name, std::filesystem::path(plant.executable).filename().string(),
+                   command(plant.executable, plant_args), true, true});
+
+  // Whose readers the controller and the plant wait for comes from the table (the supervisor's own
+  // reader included) and the topic catalog: the names, and their count as the floor.
+  std::vector<std::string> participants = {"trep_launch"};
+  for (const ProcessRow& row : table)
+    if (!row.participant.empty()) participants.push_back(row.participant);
+  const std::string peers = fmt::format("{}", fmt::join(participants, ","));
+  auto readers_of = [&](const topics::Topic& topic) {
+    return std::to_string(std::count_if(participants.begin(), participants.end(),
+                                        [&](const std::string& p) { return topics::read_by(topic, p); }));
+  };
+  table[controller_row].argv.insert(table[controller_row].argv.end(),
+                                    {"--peers", peers, "--command-readers", readers_of(topics::kCommand), "--diagnostics-readers",
+                                     readers_of(topics::kDiagnostics), "--estimate-readers", readers_of(topics::kBaseEstimate)});
+  table[plant_row].argv.insert(table[plant_row].argv.end(),
+                               {"--peers", peers, "--expect-readers", readers_of(topics::kPlantState)});
 
   // The supervisor only starts, watches and stops: the graph first, then, once every process of it
   // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.

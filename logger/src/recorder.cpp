@@ -58,9 +58,6 @@ std::map<std::string, std::string> qos_metadata(const fdds::DataReaderQos& qos, 
           {"history", keep_all ? "KEEP_ALL" : fmt::format("KEEP_LAST {}", qos.history().depth)}};
 }
 
-// Writes every sample of one topic into the shared MCAP writer, and counts what it missed from
-// the gaps in each writer's sequence numbers: that covers transport losses, a full history and
-// samples a writer dropped, in either reliability, and never counts a reliable repair.
 // The plant's clock as the samples carry it: the per-period types start {u64 seq, double
 // stamp_s}, which little-endian CDR puts at payload bytes 12..19 (after the 4-byte header).
 class SimClock {
@@ -85,6 +82,9 @@ class SimClock {
   std::uint64_t newest_ns_ = 0;
 };
 
+// Writes every sample of one topic into the shared MCAP writer, and counts what it missed from
+// the gaps in each writer's sequence numbers: that covers transport losses, a full history and
+// samples a writer dropped, in either reliability, and never counts a reliable repair.
 class TopicRecorder : public fdds::DataReaderListener {
  public:
   // `latched`: its writers keep only their newest sample, so earlier ones are not missed but replaced.
@@ -133,10 +133,10 @@ class TopicRecorder : public fdds::DataReaderListener {
   const std::string topic_;
   const bool latched_;
   const std::uint16_t channel_;
-  SimClock* const sim_clock_;
-  const bool stamped_;
   mcap::Writer& writer_;
   std::mutex& writer_mutex_;
+  SimClock* const sim_clock_;
+  const bool stamped_;
   RawSample sample_;
   std::uint32_t sequence_ = 0;  // MCAP sequence: per channel, from 0
   std::map<eprosima::fastrtps::rtps::GUID_t, std::uint64_t> last_sequence_;  // per writer

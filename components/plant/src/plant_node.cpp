@@ -204,11 +204,13 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
     spdlog::info("interrupted while waiting for the graph");
     return 0;
   }
-  if (matched == WaitOutcome::TimedOut)
+  if (matched == WaitOutcome::TimedOut) {
+    const std::vector<std::string> absent = missing();
     throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s{}",
                                          state_writer.matched(), options.expect_state_readers, dds::kPlantStateTopic,
                                          command_reader.matched(), dds::kCommandTopic, options.start_timeout_s,
-                                         missing().empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(missing(), ", "))));
+                                         absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))));
+  }
   // Deactivated on every way out from here, a failed activation included (a robot stopped
   // mid-homing gets its stop, not its last homing rate).
   Activation activation(backend);

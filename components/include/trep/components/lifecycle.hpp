@@ -51,7 +51,6 @@ class GraphStatus {
  public:
   explicit GraphStatus(dds::Participant& participant);
   std::optional<ProcessStatus> of(const std::string& process) const;
-  std::vector<ProcessStatus> all() const;  // by process name
   // The processes of `names` that are not READY or RUNNING yet, each with its status (or "not seen").
   std::vector<std::string> not_ready(const std::vector<std::string>& names) const;
 
