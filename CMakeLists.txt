@@ -40,6 +40,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)  # DDS Security: checking identities before Fast DDS uses them
 
 # Paths the programs fall back to when no flag names them (the repo's own data files).
 set(TREP_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})

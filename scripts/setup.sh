@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev
   graphviz gnuplot-nox iproute2 procps rt-tests stress-ng tshark
   cyclonedds-dev cyclonedds-tools
+  openssl libssl-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -7,6 +7,7 @@
 
 #include "trep/components/log.hpp"
 #include "trep/components/paths.hpp"
+#include "trep/components/security.hpp"
 
 namespace trep {
 
@@ -17,6 +18,7 @@ dds::DdsOptions CommonOptions::dds() const {
   o.domain_id = domain_id >= 0 ? domain_id : dds::domain_from_env(0);
   o.qos_file = qos_file.empty() ? dds::default_qos_file() : qos_file;
   o.graph = graph.empty() ? dds::graph_from_env() : graph;
+  o.security_dir = security_dir.empty() ? dds::security_dir_from_env() : security_dir;
   return o;
 }
 
@@ -33,9 +35,17 @@ void add_common_options(CLI::App& app, CommonOptions& options) {
       ->check([](const std::string& graph) { return dds::graph_id_problem(graph); });
   app.add_option("--qos", options.qos_file, "Fast DDS QoS XML profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")
       ->check(CLI::ExistingFile);
+  add_security_option(app, options.security_dir);
   app.add_option("--model", options.model_file, "TREP-R model YAML (default: model/trep_r.yaml)");
   app.add_option("--log-level", options.log_level, "trace, debug, info, warn, error (default: $TREP_LOG_LEVEL or info)")
       ->check(CLI::IsMember(kLogLevels));
+}
+
+void add_security_option(CLI::App& app, std::string& dir) {
+  app.add_option("--security", dir,
+                 "DDS Security on, with the identities and signed documents in DIR (deploy/security/make_security.sh; "
+                 "default: $TREP_SECURITY_DIR or off)")
+      ->check(CLI::ExistingDirectory);
 }
 
 void add_peers_option(CLI::App& app, std::string& list) {

@@ -20,6 +20,7 @@
 #include <stdexcept>
 
 #include "trep/components/paths.hpp"
+#include "trep/components/security.hpp"
 #include "trep/components/shutdown.hpp"
 
 namespace trep::dds {
@@ -221,10 +222,19 @@ Participant::Participant(const std::string& name, const DdsOptions& options)
   validate_graph_id(options.graph, "graph");
   qos.name(name);
   qos.properties().properties().emplace_back(kGraphProperty, options.graph, true);
+  if (!options.security_dir.empty()) {
+    identity_ = options.identity.empty() ? name : options.identity;
+    enable_security(qos, security_files(options.security_dir, identity_), identity_);
+  }
   // No status but discovery goes to the listener: data callbacks stay with the readers.
   participant_ = factory->create_participant(options.domain_id, qos, discovery_.get(), fdds::StatusMask::none());
-  if (participant_ == nullptr)
-    throw std::runtime_error(fmt::format("cannot create DDS participant '{}' on domain {}", name, options.domain_id));
+  if (participant_ == nullptr) {
+    fdds::Log::Flush();
+    throw std::runtime_error(fmt::format("cannot create DDS participant '{}' on domain {}{}", name, options.domain_id,
+                                         identity_.empty() ? "" : fmt::format(" with DDS Security identity '{}' of {} "
+                                                                              "(Fast DDS refused its security set-up)",
+                                                                              identity_, options.security_dir)));
+  }
   fdds::PublisherQos publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
   publisher_qos.partition().push_back(graph_partition(options.graph).c_str());
   fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
@@ -257,12 +267,18 @@ fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport& type
   return t;
 }
 
+std::string Participant::denied_by_security(const std::string& action) const {
+  if (identity_.empty()) return "";
+  return fmt::format(": DDS Security: identity '{}' has no grant to {} it in this graph's partition", identity_, action);
+}
+
 fdds::DataWriter* Participant::create_writer(const std::string& topic_name, fdds::TypeSupport type,
                                              const std::string& profile, fdds::DataWriterListener* listener) {
   fdds::DataWriter* w = publisher_->create_datawriter_with_profile(topic(topic_name, type), profile, listener);
   if (w == nullptr) {
     fdds::Log::Flush();
-    throw std::runtime_error(fmt::format("cannot create writer on {} with QoS profile '{}'", topic_name, profile));
+    throw std::runtime_error(fmt::format("cannot create writer on {} with QoS profile '{}'{}", topic_name, profile,
+                                         denied_by_security("publish")));
   }
   return w;
 }
@@ -272,7 +288,8 @@ fdds::DataReader* Participant::create_reader(const std::string& topic_name, fdds
   fdds::DataReader* r = subscriber_->create_datareader_with_profile(topic(topic_name, type), profile, listener);
   if (r == nullptr) {
     fdds::Log::Flush();
-    throw std::runtime_error(fmt::format("cannot create reader on {} with QoS profile '{}'", topic_name, profile));
+    throw std::runtime_error(fmt::format("cannot create reader on {} with QoS profile '{}'{}", topic_name, profile,
+                                         denied_by_security("subscribe")));
   }
   return r;
 }

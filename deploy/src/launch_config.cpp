@@ -38,7 +38,7 @@ std::string plant_keys() {
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -73,6 +73,14 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (h.has("paced_timeout_s")) c.hw.paced_timeout_s = h["paced_timeout_s"].as_positive_up_to(60.0);
     c.hw.robot = h.get_string("robot", "");
     c.hw.bind = h.get_string("bind", "");
+  }
+  c.security.dir = resolve("out/security", root);
+  if (doc.has("security")) {
+    const config::Node s = doc["security"];
+    s.expect_only({"enabled", "dir", "protection"});
+    c.security.enabled = s.get_bool("enabled", false);
+    if (s.has("dir")) c.security.dir = resolve(s["dir"].as_string(), root);
+    if (s.has("protection")) c.security.protection = s["protection"].as_choice({"sign", "encrypt"});
   }
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);
   if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive_up_to(kMaxStartTimeoutS);

@@ -8,6 +8,7 @@
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/pivs.hpp"
 #include "trep/deploy/launcher.hpp"
+#include "trep/deploy/supervisor.hpp"
 #include "trep/experiment/runner.hpp"
 #include "trep/trajectory/trajectory.hpp"
 
@@ -15,7 +16,7 @@ int main(int argc, char** argv) {
   trep::Shutdown::install();
   CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
-  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file;
+  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file, security_dir;
   int domain = -1, rt_priority = -1;
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
@@ -38,7 +39,11 @@ int main(int argc, char** argv) {
                  "graph id: the DDS partition trep.<graph> of every process, so launches sharing a domain never see "
                  "each other (overrides graph and $TREP_GRAPH; default: launch-<pid>)")
       ->check([](const std::string& g) { return trep::dds::graph_id_problem(g); });
-  bool no_logger = false, no_plots = false;
+  bool no_logger = false, no_plots = false, secure = false;
+  app.add_flag("--secure", secure,
+               "DDS Security for the whole graph (overrides security.enabled): identities, grants and signed documents "
+               "from security.dir (default out/security, made or refreshed by deploy/security/make_security.sh)");
+  app.add_option("--security-dir", security_dir, "where the security material lives (overrides security.dir)");
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error (passed on to every process)")
@@ -113,6 +118,13 @@ int main(int argc, char** argv) {
       config.graph = trep::dds::graph_from_env();
     }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
+    if (secure) config.security.enabled = true;
+    if (!security_dir.empty()) config.security.dir = std::filesystem::absolute(security_dir).string();
+    try {
+      trep::deploy::prepare_security(config.security, trep::source_path(""));
+    } catch (const trep::deploy::RunInterrupted&) {
+      return 130;
+    }
     return trep::experiment::run_experiment(config);
   });
 }

@@ -242,6 +242,20 @@ void supervise(double timeout_s, What what, Done done) {
 
 }  // namespace
 
+void prepare_security(const SecurityConfig& security, const std::string& root) {
+  if (!security.enabled) return;
+  ChildProcess script("make_security",
+                      {root + "/deploy/security/make_security.sh", security.dir, "--protection", security.protection});
+  // Making ten keys takes ~2 s; a lock held by a concurrent launch may add its own run.
+  for (int waited_ms = 0; !script.poll(); waited_ms += 10) {
+    if (Shutdown::wait_for(10ms)) throw RunInterrupted();
+    if (waited_ms > 120000) throw std::runtime_error("deploy/security/make_security.sh did not finish within 120 s");
+  }
+  if (const int status = *script.poll(); status != 0)
+    throw std::runtime_error(fmt::format("deploy/security/make_security.sh {} failed ({})", security.dir,
+                                         ChildProcess::describe(status)));
+}
+
 GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
                    const std::string& friction_file) {
   // Last out: the ports a killed process of the graph held open, once the launcher's own are closed.
@@ -253,10 +267,13 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
     }
   } port_sweep{config.domain_id};
   dds::DdsOptions dds_options{config.domain_id, config.qos_file, config.graph};
+  if (config.security.enabled) dds_options.security_dir = config.security.dir;
   Monitor monitor(dds_options, model.control_period_s);
   const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}, {"TREP_GRAPH", config.graph}};
-  const std::vector<std::string> common = {"--model", config.model_file, "--qos", config.qos_file,
-                                           "--domain", std::to_string(config.domain_id), "--graph", config.graph};
+  std::vector<std::string> common = {"--model", config.model_file, "--qos", config.qos_file,
+                                     "--domain", std::to_string(config.domain_id), "--graph", config.graph};
+  // Each process joins with the identity of its participant name (make_security.sh's roles).
+  if (config.security.enabled) common.insert(common.end(), {"--security", config.security.dir});
   auto command = [&](const std::string& exe, std::vector<std::string> extra) {
     std::vector<std::string> argv = {config.bin_dir + "/" + exe};
     argv.insert(argv.end(), common.begin(), common.end());

@@ -28,6 +28,7 @@
 #include "trep/components/app.hpp"
 #include "trep/components/command_line.hpp"
 #include "trep/components/dds.hpp"
+#include "trep/components/security.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/components/topics.hpp"
 #include "trep/inspect/decode.hpp"
@@ -54,14 +55,20 @@ struct Options {
   int domain = -1;
   std::string graph;  // empty: every graph
   std::string qos_file;
+  std::string security_dir;  // empty: TREP_SECURITY_DIR or none
+  std::string identity = "trep_topic";
   double timeout_s = 3.0;
+
+  std::string security() const { return security_dir.empty() ? trep::dds::security_dir_from_env() : security_dir; }
 
   int domain_id() const { return domain >= 0 ? domain : trep::dds::domain_from_env(0); }
   std::string qos() const { return qos_file.empty() ? trep::dds::default_qos_file() : qos_file; }
   milliseconds timeout() const { return milliseconds(static_cast<long>(timeout_s * 1000)); }
   // Readers join every partition (our graphs, and anyone's default partition); one graph's otherwise.
+  // A secure identity is granted our graphs' partitions only.
   std::vector<std::string> reader_partitions() const {
-    return graph.empty() ? std::vector<std::string>{"*"} : std::vector<std::string>{trep::dds::graph_partition(graph)};
+    if (!graph.empty()) return {trep::dds::graph_partition(graph)};
+    return {security().empty() ? "*" : "trep.*"};
   }
   std::string where() const {
     return fmt::format("domain {} ({})", domain_id(), graph.empty() ? "every graph" : "graph " + graph);
@@ -77,6 +84,10 @@ void add_common(CLI::App& app, Options& o) {
       ->check(positive_up_to(600, "s"));
   app.add_option("--qos", o.qos_file, "Fast DDS QoS XML profiles (default: $TREP_QOS_FILE or deploy/qos.xml)")
       ->check(CLI::ExistingFile);
+  trep::add_security_option(app, o.security_dir);
+  app.add_option("--identity", o.identity,
+                 "with --security: the identity to join as (default trep_topic, read-only; trep_operator may also "
+                 "write the e-stop)");
 }
 
 void check_topic_name(const std::string& topic) {
@@ -136,7 +147,7 @@ std::string types_of(const std::vector<EndpointInfo>& list) {
 // --- list ------------------------------------------------------------------------------------
 
 int run_list(const Options& o) {
-  Observer observer(o.domain_id(), o.qos(), {});
+  Observer observer(o.domain_id(), o.qos(), {}, o.security(), o.identity);
   const auto start = std::chrono::steady_clock::now();
   observer.settle(std::min(o.timeout(), milliseconds(2000)), milliseconds(750), o.timeout());
   const auto topics = by_topic(observer, o);
@@ -216,7 +227,7 @@ std::vector<EndpointInfo> wait_for_topic(const Observer& observer, const Options
 
 int run_info(const Options& o, const std::string& topic) {
   check_topic_name(topic);
-  Observer observer(o.domain_id(), o.qos(), {});
+  Observer observer(o.domain_id(), o.qos(), {}, o.security(), o.identity);
   const auto list = wait_for_topic(observer, o, topic, false);
   std::printf("%s  [%s]  on %s\n", topic.c_str(), types_of(list).c_str(), o.where().c_str());
   if (const std::string c = catalog_text(topic); !c.empty()) std::printf("%s\n", c.c_str());
@@ -355,7 +366,7 @@ std::string csv_cell(const std::string& text) {
 
 int run_echo(const Options& o, const std::string& topic, long count, bool csv, bool json) {
   check_topic_name(topic);
-  Observer observer(o.domain_id(), o.qos(), o.reader_partitions());
+  Observer observer(o.domain_id(), o.qos(), o.reader_partitions(), o.security(), o.identity);
   const auto writers = writers_of(wait_for_topic(observer, o, topic, true));
   const auto type = type_of(writers);
   if (!type) throw NothingFound(no_type_message(topic, writers));
@@ -423,7 +434,7 @@ std::string unquoted_csv(const std::string& cell) {
 
 // The newest trep/lifecycle status of every process, one row each, by graph then process.
 int run_status(const Options& o) {
-  Observer observer(o.domain_id(), o.qos(), o.reader_partitions());
+  Observer observer(o.domain_id(), o.qos(), o.reader_partitions(), o.security(), o.identity);
   const auto writers = writers_of(wait_for_topic(observer, o, topics::kLifecycle.name, true));
   const auto type = inspect::compiled_type(topics::kLifecycle.type_name);
   const inspect::DynamicDecoder decoder(type);
@@ -470,7 +481,7 @@ struct Window {
 
 int run_hz(const Options& o, const std::string& topic, long window_size, long reports) {
   check_topic_name(topic);
-  Observer observer(o.domain_id(), o.qos(), o.reader_partitions());
+  Observer observer(o.domain_id(), o.qos(), o.reader_partitions(), o.security(), o.identity);
   const auto writers = writers_of(wait_for_topic(observer, o, topic, true));
   // For our types (with a seq member), the samples the reader missed, from the gaps in seq.
   std::unique_ptr<inspect::DynamicDecoder> decoder;
@@ -551,7 +562,8 @@ int run_pub(const Options& o, const std::string& topic, const std::string& field
   const std::vector<std::uint8_t> bytes = inspect::encode_yaml(type, fields);  // std::invalid_argument: exit 2
 
   // Every trep graph unless one is named: a publisher in partition "trep.*" matches them all.
-  Observer observer(o.domain_id(), o.qos(), {o.graph.empty() ? std::string("trep.*") : trep::dds::graph_partition(o.graph)});
+  Observer observer(o.domain_id(), o.qos(), {o.graph.empty() ? std::string("trep.*") : trep::dds::graph_partition(o.graph)},
+                    o.security(), o.identity);
   fdds::TypeSupport support(t->make_type_support());
   support->auto_fill_type_information(false);  // as every trep writer: Cyclone rejects Fast DDS 2.9's (components/src/dds.cpp)
   if (support.register_type(observer.participant()) != ReturnCode_t::RETCODE_OK)
@@ -560,7 +572,12 @@ int run_pub(const Options& o, const std::string& topic, const std::string& field
   if (dds_topic == nullptr) throw std::runtime_error(fmt::format("cannot create topic {}", topic));
   MatchCount matches;
   fdds::DataWriter* writer = observer.publisher()->create_datawriter_with_profile(dds_topic, t->writer_profile, &matches);
-  if (writer == nullptr) throw std::runtime_error(fmt::format("cannot create a writer on {} with profile {}", topic, t->writer_profile));
+  if (writer == nullptr) {
+    fdds::Log::Flush();
+    throw std::runtime_error(fmt::format("cannot create a writer on {} with profile {}{}", topic, t->writer_profile,
+                                         o.security().empty() ? "" : ": DDS Security: identity '" + o.identity +
+                                                                         "' has no grant to publish it"));
+  }
 
   if (!observer.wait_until([&] { return matches.count > 0; }, o.timeout()))
     throw NothingFound(fmt::format("{}: no reader on {} matched within {:g} s: nothing published", topic, o.where(), o.timeout_s));

@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 
+#include "trep/components/security.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/inspect/decode.hpp"
 
@@ -82,7 +83,8 @@ EndpointInfo endpoint_of(const ProxyData& data, const Qos& qos, bool is_writer) 
 
 }  // namespace
 
-Observer::Observer(int domain, const std::string& qos_file, const std::vector<std::string>& partitions)
+Observer::Observer(int domain, const std::string& qos_file, const std::vector<std::string>& partitions,
+                   const std::string& security_dir, const std::string& identity)
     : last_change_(std::chrono::steady_clock::now()) {
   inspect::compiled_type("trep::PlantState");  // registers our TypeObjects before discovery adds any
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -94,8 +96,14 @@ Observer::Observer(int domain, const std::string& qos_file, const std::vector<st
   if (factory->get_participant_qos_from_profile("trep_participant", qos) != ReturnCode_t::RETCODE_OK)
     throw std::invalid_argument(fmt::format("{}: no participant profile 'trep_participant'", qos_file));
   qos.name("trep_topic");
+  if (!security_dir.empty()) dds::enable_security(qos, dds::security_files(security_dir, identity), identity);
   participant_ = factory->create_participant(domain, qos, this, fdds::StatusMask::none());
-  if (participant_ == nullptr) throw std::runtime_error(fmt::format("cannot create a DDS participant on domain {}", domain));
+  if (participant_ == nullptr) {
+    fdds::Log::Flush();
+    throw std::runtime_error(fmt::format("cannot create a DDS participant on domain {}{}", domain,
+                                         security_dir.empty() ? "" : " (Fast DDS refused the DDS Security set-up of identity '" +
+                                                                         identity + "')"));
+  }
   fdds::PublisherQos publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
   for (const std::string& p : partitions) {

@@ -47,8 +47,10 @@ std::string prefix_text(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix);
 
 class Observer : public eprosima::fastdds::dds::DomainParticipantListener {
  public:
-  // `partitions`: of this participant's publisher and subscriber.
-  Observer(int domain, const std::string& qos_file, const std::vector<std::string>& partitions);
+  // `partitions`: of this participant's publisher and subscriber. With `security_dir` (DDS
+  // Security), it joins as `identity` and sees only what that identity's grants allow.
+  Observer(int domain, const std::string& qos_file, const std::vector<std::string>& partitions,
+           const std::string& security_dir = "", const std::string& identity = "trep_topic");
   ~Observer() override;
   Observer(const Observer&) = delete;
   Observer& operator=(const Observer&) = delete;

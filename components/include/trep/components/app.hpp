@@ -17,12 +17,15 @@ struct CommonOptions {
   std::string model_file;      // empty: model/trep_r.yaml
   std::string log_level;       // empty: TREP_LOG_LEVEL or info
   std::string graph;           // empty: TREP_GRAPH or "default"
+  std::string security_dir;    // empty: TREP_SECURITY_DIR or none (DDS Security off)
 
   dds::DdsOptions dds() const;
   std::string model_path() const;
 };
 
 void add_common_options(CLI::App& app, CommonOptions& options);
+// --security DIR (in the common options; alone for the tools with options of their own).
+void add_security_option(CLI::App& app, std::string& dir);
 
 // --peers NAME,...: the graph's other processes (participant names, e.g. trep_logger) whose readers
 // of this process's topics, as the topic catalog lists them, must match before its first sample.

@@ -29,11 +29,19 @@
 namespace trep::dds {
 
 struct DdsOptions {
+  DdsOptions() = default;
+  DdsOptions(int domain, std::string qos, std::string graph_id = kDefaultGraph)
+      : domain_id(domain), qos_file(std::move(qos)), graph(std::move(graph_id)) {}
+
   int domain_id = 0;
   std::string qos_file;  // Fast DDS XML profiles; must define participant profile "trep_participant"
   // The graph this process belongs to: its endpoints are in the DDS partition graph_partition(graph),
   // so graphs sharing a domain never see each other.
   std::string graph = kDefaultGraph;
+  // DDS Security: a directory made by deploy/security/make_security.sh, "" for none; the identity
+  // (a role in it) is the participant's name unless set.
+  std::string security_dir;
+  std::string identity;
   static constexpr const char* kDefaultGraph = "default";
 };
 
@@ -100,8 +108,11 @@ class Participant {
  private:
   class Discovery;
   eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TypeSupport& type);
+  // Why an endpoint may have been refused: its identity's grants ("" without security).
+  std::string denied_by_security(const std::string& action) const;
 
   std::string name_;
+  std::string identity_;  // its DDS Security identity, "" without security
   std::unique_ptr<Discovery> discovery_;  // outlives participant_, which calls it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

@@ -27,6 +27,14 @@ struct HwConfig {
   std::string robot, bind;            // without the emulator: endpoints ("" the device file's)
 };
 
+// DDS Security for the whole graph (the launcher's --secure): every process joins with its role's
+// identity from `dir`, which deploy/security/make_security.sh makes or refreshes at launch.
+struct SecurityConfig {
+  bool enabled = false;
+  std::string dir;                    // default <repo>/out/security
+  std::string protection = "sign";    // command and state: sign, or encrypt
+};
+
 struct LaunchConfig {
   std::string model_file;
   std::string qos_file;
@@ -36,6 +44,7 @@ struct LaunchConfig {
   int rt_priority = 80;  // real-time runs: SCHED_FIFO of the plant (controller one below, emulator one above); 0 off
   std::string plant = "sim";         // a PlantProcess key
   HwConfig hw;
+  SecurityConfig security;
   std::string output_dir;
   double start_timeout_s = 30;
   double run_timeout_s = 600;

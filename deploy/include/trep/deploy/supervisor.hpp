@@ -27,6 +27,10 @@ struct GraphRun {
   std::string log_file;                            // the run's MCAP log; empty without the logger
 };
 
+// Makes or refreshes the security material of `security.dir` (make_security.sh under `root`);
+// throws RunInterrupted on Ctrl-C, std::runtime_error with the script's exit if it fails. Nothing when security is off.
+void prepare_security(const SecurityConfig& security, const std::string& root);
+
 // One run of the graph; throws RunInterrupted, or std::runtime_error naming the process or the
 // wait that failed.
 GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
