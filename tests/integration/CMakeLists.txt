@@ -77,3 +77,6 @@ add_dependencies(test_lifecycle ${graph_programs} trep-topic)
 # trep-log play against a real reader.
 trep_add_test(test_play SOURCES test_play.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
 add_dependencies(test_play ${graph_programs} trep-log)
+# DDS Security: the secure graph, and who it refuses (domains 180-184).
+trep_add_test(test_security SOURCES test_security.cpp LIBS trep_test_support trep_dds LABEL integration)
+add_dependencies(test_security ${graph_programs} trep-topic)
