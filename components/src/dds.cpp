@@ -3,6 +3,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/log/Log.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -100,6 +101,19 @@ void validate_graph_id(const std::string& graph, const std::string& what) {
 
 std::string graph_partition(const std::string& graph) { return "trep." + graph; }
 
+bool use_discovery_server_from_env(fdds::DomainParticipantQos& qos, bool sees_everything) {
+  const char* list = std::getenv("ROS_DISCOVERY_SERVER");
+  if (list == nullptr || *list == '\0') return false;
+  eprosima::fastdds::rtps::RemoteServerList_t servers;
+  if (!eprosima::fastdds::rtps::load_environment_server_info(list, servers) || servers.empty())
+    throw std::runtime_error(fmt::format("ROS_DISCOVERY_SERVER: expected ip:port[;ip:port...], got '{}'", list));
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.discoveryProtocol = sees_everything ? eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT
+                                                : eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+  discovery.m_DiscoveryServers = servers;
+  return true;
+}
+
 std::string default_qos_file() {
   const char* text = std::getenv("TREP_QOS_FILE");
   if (text != nullptr && *text != '\0') return text;
@@ -186,6 +200,10 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
       names_.erase(prefix);
     }
   }
+  bool has(const std::string& name) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::any_of(names_.begin(), names_.end(), [&](const auto& entry) { return entry.second == name; });
+  }
   std::string name_of(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = names_.find(prefix);
@@ -206,6 +224,8 @@ std::string Participant::participant_name_of(const fdds::InstanceHandle_t& write
   return discovery_->name_of(eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix);
 }
 
+bool Participant::sees_participant(const std::string& name) const { return discovery_->has(name); }
+
 std::vector<std::string> Participant::participant_names_of(const std::vector<fdds::InstanceHandle_t>& endpoints) const {
   std::vector<std::string> names;
   for (const fdds::InstanceHandle_t& e : endpoints) names.push_back(participant_name_of(e));
@@ -222,6 +242,7 @@ Participant::Participant(const std::string& name, const DdsOptions& options)
   validate_graph_id(options.graph, "graph");
   qos.name(name);
   qos.properties().properties().emplace_back(kGraphProperty, options.graph, true);
+  discovery_server_ = use_discovery_server_from_env(qos);
   if (!options.security_dir.empty()) {
     identity_ = options.identity.empty() ? name : options.identity;
     enable_security(qos, security_files(options.security_dir, identity_), identity_);
@@ -258,6 +279,9 @@ fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport& type
   // Fast DDS 2.9's TypeInformation (PID 0x75) is not XTypes 1.3's, so other vendors (Cyclone) drop
   // our endpoints: announce only the TypeObject (PID 0x72), from which trep-topic decodes.
   type->auto_fill_type_information(false);
+  // Fast DDS 2.9.1's fast-discovery-server crashes (SIGSEGV in TypeObjectFactory) on the first
+  // TypeObject with a sequence that a client announces: with a discovery server, types are named only.
+  if (discovery_server_) type->auto_fill_type_object(false);
   if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
       participant_->find_type(type.get_type_name()).empty())
     throw std::runtime_error(fmt::format("cannot register type {}", type.get_type_name()));

@@ -49,8 +49,13 @@ bool listed(const char* list, const std::string& name) {
 }
 }  // namespace
 
-bool read_by(const Topic& topic, const std::string& process) { return listed(topic.read_by, process); }
-bool written_by(const Topic& topic, const std::string& process) { return listed(topic.written_by, process); }
+// "trep_launch@robot" (one of a split graph's launchers) is listed as trep_launch.
+bool read_by(const Topic& topic, const std::string& process) {
+  return listed(topic.read_by, process.substr(0, process.find('@')));
+}
+bool written_by(const Topic& topic, const std::string& process) {
+  return listed(topic.written_by, process.substr(0, process.find('@')));
+}
 
 const char* role_name(Role role) { return role == Role::Stream ? "stream" : "latched"; }
 

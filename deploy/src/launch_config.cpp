@@ -1,3 +1,5 @@
+#include <arpa/inet.h>
+
 #include <filesystem>
 
 #include <stdexcept>
@@ -38,7 +40,7 @@ std::string plant_keys() {
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -81,6 +83,31 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     c.security.enabled = s.get_bool("enabled", false);
     if (s.has("dir")) c.security.dir = resolve(s["dir"].as_string(), root);
     if (s.has("protection")) c.security.protection = s["protection"].as_choice({"sign", "encrypt"});
+  }
+  if (doc.has("hosts")) {
+    const config::Node h = doc["hosts"];
+    std::map<std::string, std::string> placed;  // key -> host
+    for (const std::string& host : h.keys()) {
+      if (const std::string problem = dds::graph_id_problem(host); !problem.empty()) h[host].fail("host name: " + problem);
+      const config::Node list = h[host];
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string key = list.at(i).as_choice({"logger", "trajectory", "controller", "plant"});
+        if (!placed.emplace(key, host).second) list.at(i).fail("'" + key + "' is placed on " + placed[key] + " already");
+        c.hosts[host].push_back(key);
+      }
+    }
+    for (const std::string& key : kPlacementKeys)
+      if (!placed.count(key) && (key != "logger" || c.logger)) h.fail("'" + key + "' is on no host");
+  }
+  if (doc.has("discovery_server")) {
+    const config::Node d = doc["discovery_server"];
+    d.expect_only({"host", "address", "port"});
+    c.discovery_server.host = d["host"].as_string();
+    if (!c.hosts.count(c.discovery_server.host)) d["host"].fail("not a host of hosts:");
+    c.discovery_server.address = d["address"].as_string();
+    in_addr parsed{};
+    if (inet_pton(AF_INET, c.discovery_server.address.c_str(), &parsed) != 1) d["address"].fail("expected an IPv4 address, e.g. 10.0.0.1");
+    if (d.has("port")) c.discovery_server.port = static_cast<int>(d["port"].as_int_in(1024, 65535));
   }
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);
   if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive_up_to(kMaxStartTimeoutS);

@@ -3,6 +3,9 @@
 
 #include <filesystem>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
 #include "trep/components/shutdown.hpp"
@@ -16,7 +19,7 @@ int main(int argc, char** argv) {
   trep::Shutdown::install();
   CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
-  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file, security_dir;
+  std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file, security_dir, host;
   int domain = -1, rt_priority = -1;
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
@@ -39,6 +42,7 @@ int main(int argc, char** argv) {
                  "graph id: the DDS partition trep.<graph> of every process, so launches sharing a domain never see "
                  "each other (overrides graph and $TREP_GRAPH; default: launch-<pid>)")
       ->check([](const std::string& g) { return trep::dds::graph_id_problem(g); });
+  app.add_option("--host", host, "a graph split across hosts (the config's hosts:): start this host's processes only");
   bool no_logger = false, no_plots = false, secure = false;
   app.add_flag("--secure", secure,
                "DDS Security for the whole graph (overrides security.enabled): identities, grants and signed documents "
@@ -117,6 +121,21 @@ int main(int argc, char** argv) {
     } else if (std::getenv("TREP_GRAPH") != nullptr && *std::getenv("TREP_GRAPH") != '\0') {
       config.graph = trep::dds::graph_from_env();
     }
+    if (!config.hosts.empty()) {
+      if (host.empty() || !config.hosts.count(host)) {
+        std::vector<std::string> names;
+        for (const auto& entry : config.hosts) names.push_back(entry.first);
+        throw std::invalid_argument(fmt::format("{}: the graph is split across hosts {}: run one launcher on each with --host NAME{}",
+                                                config_file, fmt::join(names, ", "),
+                                                host.empty() ? "" : " ('" + host + "' is none of them)"));
+      }
+      // Every host's launcher must name the same graph: its own pid would not.
+      if (config.graph.empty())
+        throw std::invalid_argument(config_file + ": a graph split across hosts needs a graph id shared by its hosts (graph: or --graph)");
+      config.host = host;
+    } else if (!host.empty()) {
+      throw std::invalid_argument("--host: " + config_file + " places no process on hosts (hosts:)");
+    }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
     if (secure) config.security.enabled = true;
     if (!security_dir.empty()) config.security.dir = std::filesystem::absolute(security_dir).string();
@@ -125,6 +144,7 @@ int main(int argc, char** argv) {
     } catch (const trep::deploy::RunInterrupted&) {
       return 130;
     }
+    const std::unique_ptr<trep::ChildProcess> discovery_server = trep::deploy::start_discovery_server(config);
     return trep::experiment::run_experiment(config);
   });
 }

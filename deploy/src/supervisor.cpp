@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -41,9 +42,9 @@ constexpr int kEmulatorPortBase = 31000;
 // and the plan, whose length is the run's (trep::convert::plan_periods, as the plant's).
 class Monitor {
  public:
-  Monitor(const dds::DdsOptions& options, double period_s)
+  Monitor(const std::string& name, const dds::DdsOptions& options, double period_s)
       : period_s_(period_s),
-        participant_("trep_launch", options),
+        participant_(name, options),
         lifecycle_(participant_),
         diagnostics_(participant_, topics::kDiagnostics.name, topics::kDiagnostics.reader_profile,
                      [this](const ControllerDiagnostics& m, const auto&) { store(m); }),
@@ -52,6 +53,7 @@ class Monitor {
 
   bool graph_matched() const { return diagnostics_.matched() >= 1 && plans_.matched() >= 1; }
   const lifecycle::GraphStatus& lifecycle() const { return lifecycle_; }
+  const dds::Participant& participant() const { return participant_; }
 
   // Every period of the plan has its diagnostics.
   bool complete() const {
@@ -135,30 +137,49 @@ struct ProcessRow {
   bool starts_the_run = false;     // started once every other process is READY (the plant and its robot)
   bool may_finish = false;         // its exit ends the run (exit 0, or 3 when safe stops are results)
   bool stop_last = false;          // stopped after all the others (the logger, so that it records the whole run)
+  std::string placement;           // its key in the config's hosts: (kPlacementKeys)
 };
 
 class Graph {
  public:
-  explicit Graph(const lifecycle::GraphStatus& lifecycle) : lifecycle_(lifecycle) {}
+  // `host`: where a row not started here runs ("" every row is local).
+  Graph(const Monitor& monitor, std::function<std::string(const ProcessRow&)> host)
+      : lifecycle_(monitor.lifecycle()), participant_(monitor.participant()), host_(std::move(host)) {}
 
+  // Starts the row here, or, if it runs on another host, watches it there through its lifecycle.
   void start(const ProcessRow& row, const ChildProcess::Env& env) {
-    spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
-    children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env));
+    if (host_(row).empty()) {
+      spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
+      children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env));
+    } else {
+      children_.push_back(nullptr);
+    }
     rows_.push_back(row);
   }
   // Throws naming the first process that ended, with its last lifecycle status, unless it may
   // finish and ended with exit 0 (or 3, its safe stop, when `safe_stop_ok`); true if it did.
   bool check(bool safe_stop_ok = false) {
     if (Clock::now() - segments_noted_ > 500ms) note_segments();
-    for (std::size_t i = 0; i < children_.size(); ++i) {
-      ChildProcess& child = *children_[i];
-      if (const auto status = child.poll()) {
-        if (rows_[i].may_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
-        std::string last;
-        if (const auto reported = rows_[i].participant.empty() ? std::nullopt : lifecycle_.of(rows_[i].participant))
-          last = ": last reported " + lifecycle::describe(*reported);
-        throw std::runtime_error(
-            fmt::format("process '{}' ended unexpectedly ({}){}", child.name(), ChildProcess::describe(*status), last));
+    // The run's end first: the other host of a split graph stops its processes as soon as it sees
+    // the plant finish, which must not read as their unexpected end here.
+    const bool split = std::any_of(children_.begin(), children_.end(), [](const auto& c) { return !c; });
+    for (const bool finishing_rows : {true, false}) {
+      for (std::size_t i = 0; i < children_.size(); ++i) {
+        if (rows_[i].may_finish != finishing_rows) continue;
+        if (!children_[i]) {
+          if (check_remote(rows_[i], safe_stop_ok)) return true;
+          continue;
+        }
+        if (split && finishing_rows && reported_finished(rows_[i])) return true;
+        ChildProcess& child = *children_[i];
+        if (const auto status = child.poll()) {
+          if (rows_[i].may_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
+          std::string last;
+          if (const auto reported = rows_[i].participant.empty() ? std::nullopt : lifecycle_.of(rows_[i].participant))
+            last = ": last reported " + lifecycle::describe(*reported);
+          throw std::runtime_error(
+              fmt::format("process '{}' ended unexpectedly ({}){}", child.name(), ChildProcess::describe(*status), last));
+        }
       }
     }
     return false;
@@ -178,7 +199,7 @@ class Graph {
     for (const bool last : {false, true}) {
       std::vector<std::size_t> wave;
       for (std::size_t i = 0; i < children_.size(); ++i)
-        if (rows_[i].stop_last == last) wave.push_back(i);
+        if (children_[i] && rows_[i].stop_last == last) wave.push_back(i);
       for (std::size_t i : wave) children_[i]->send_signal(SIGTERM);
       const auto deadline = Clock::now() + kStopGrace;
       for (std::size_t i : wave) {
@@ -208,7 +229,7 @@ class Graph {
   void note_segments() {
     std::set<pid_t> pids;
     for (auto& child : children_)
-      if (child->running()) pids.insert(child->pid());
+      if (child && child->running()) pids.insert(child->pid());
     const std::set<std::string> now = shm_segments_of(pids);
     segments_.insert(now.begin(), now.end());
     segments_noted_ = Clock::now();
@@ -225,8 +246,36 @@ class Graph {
   static constexpr std::chrono::milliseconds kStopGrace{3000};
   std::set<std::string> segments_;
   Clock::time_point segments_noted_{};
+  bool reported_finished(const ProcessRow& row) const {
+    if (row.participant.empty()) return false;
+    const std::optional<ProcessStatus> status = lifecycle_.of(row.participant);
+    return status && status->state() == LifecycleState::LIFECYCLE_FINISHED;
+  }
+  // A row on another host: its lifecycle says whether it finished, failed, or was lost (its
+  // participant left the domain, or its lease expired, without a final status).
+  bool check_remote(const ProcessRow& row, bool safe_stop_ok) {
+    if (row.participant.empty()) return false;  // no DDS (the emulator): its host's launcher watches it
+    const std::optional<ProcessStatus> status = lifecycle_.of(row.participant);
+    if (!status) return false;
+    const std::string where = fmt::format("process '{}' on host '{}'", row.name, host_(row));
+    if (status->state() == LifecycleState::LIFECYCLE_FINISHED) {
+      if (row.may_finish) return true;
+      throw std::runtime_error(fmt::format("{} ended unexpectedly: last reported {}", where, lifecycle::describe(*status)));
+    }
+    if (status->state() == LifecycleState::LIFECYCLE_FAILED) {
+      if (row.may_finish && safe_stop_ok) return true;
+      throw std::runtime_error(fmt::format("{} failed: {}", where, lifecycle::describe(*status)));
+    }
+    if (!participant_.sees_participant(row.participant))
+      throw std::runtime_error(fmt::format("{} lost: its participant left the domain; last reported {}", where,
+                                           lifecycle::describe(*status)));
+    return false;
+  }
+
   const lifecycle::GraphStatus& lifecycle_;
-  std::vector<std::unique_ptr<ChildProcess>> children_;
+  const dds::Participant& participant_;
+  std::function<std::string(const ProcessRow&)> host_;
+  std::vector<std::unique_ptr<ChildProcess>> children_;  // null: the row runs on another host
   std::vector<ProcessRow> rows_;
 };
 
@@ -256,6 +305,18 @@ void prepare_security(const SecurityConfig& security, const std::string& root) {
                                          ChildProcess::describe(status)));
 }
 
+std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config) {
+  const DiscoveryServerConfig& server = config.discovery_server;
+  if (server.host.empty()) return nullptr;
+  // Every participant of this launcher and its children becomes the server's client.
+  setenv("ROS_DISCOVERY_SERVER", server.locator().c_str(), 1);
+  if (server.host != config.host) return nullptr;
+  spdlog::info("starting the discovery server on {}", server.locator());
+  return std::make_unique<ChildProcess>("discovery_server",
+                                        std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l",
+                                                                 server.address, "-p", std::to_string(server.port)});
+}
+
 GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
                    const std::string& friction_file) {
   // Last out: the ports a killed process of the graph held open, once the launcher's own are closed.
@@ -266,12 +327,18 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
         spdlog::info("removed {} shared-memory port files that no live process holds", removed);
     }
   } port_sweep{config.domain_id};
-  dds::DdsOptions dds_options{config.domain_id, config.qos_file, config.graph};
+  // A split graph's launchers run each run in a graph of its own, named alike on every host, so
+  // that no host mistakes the statuses of a previous run for this one's.
+  const bool split = !config.hosts.empty();
+  const std::string graph_id = split ? config.graph + "-" + run.name : config.graph;
+  dds::validate_graph_id(graph_id, "graph of run '" + run.name + "'");
+  dds::DdsOptions dds_options{config.domain_id, config.qos_file, graph_id};
   if (config.security.enabled) dds_options.security_dir = config.security.dir;
-  Monitor monitor(dds_options, model.control_period_s);
-  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}, {"TREP_GRAPH", config.graph}};
+  dds_options.identity = "trep_launch";
+  Monitor monitor(split ? "trep_launch@" + config.host : "trep_launch", dds_options, model.control_period_s);
+  const ChildProcess::Env env = {{"TREP_DOMAIN", std::to_string(config.domain_id)}, {"TREP_GRAPH", graph_id}};
   std::vector<std::string> common = {"--model", config.model_file, "--qos", config.qos_file,
-                                     "--domain", std::to_string(config.domain_id), "--graph", config.graph};
+                                     "--domain", std::to_string(config.domain_id), "--graph", graph_id};
   // Each process joins with the identity of its participant name (make_security.sh's roles).
   if (config.security.enabled) common.insert(common.end(), {"--security", config.security.dir});
   auto command = [&](const std::string& exe, std::vector<std::string> extra) {
@@ -293,19 +360,21 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
                                      clock == "lockstep" && !plant.hardware ? "sim" : "wall"};
     if (!config.logger_config.empty()) args.insert(args.end(), {"--config", config.logger_config});
     // Started first and stopped last, so it records the whole run.
-    table.push_back({"logger", "trep_logger", command("logger/trep_logger", args), false, false, true});
+    table.push_back({"logger", "trep_logger", command("logger/trep_logger", args), false, false, true, "logger"});
   }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
-  table.push_back({"trajectory", "trep_trajectory", command("trajectory/trep_trajectory", trajectory_args)});
+  table.push_back({"trajectory", "trep_trajectory", command("trajectory/trep_trajectory", trajectory_args), false, false,
+                   false, "trajectory"});
   std::vector<std::string> controller_args = {"--law", run.law, "--start-timeout", fmt::format("{}", config.start_timeout_s)};
   if (!friction_file.empty()) controller_args.insert(controller_args.end(), {"--friction", friction_file});
   // The other half of a real-time loop: scheduled like the plant (one step below it).
   if (clock == "realtime" && config.rt_priority > 0)
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
   const std::size_t controller_row = table.size();
-  table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args)});
+  table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args), false,
+                   false, false, "controller"});
 
   std::vector<std::string> plant_args = {"--clock", clock, "--start-timeout", fmt::format("{}", config.start_timeout_s),
                                          "--rt-priority", std::to_string(config.rt_priority)};
@@ -326,7 +395,7 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
       if (!hw.emulator_initial_q_deg.empty())
         emulator.insert(emulator.end(), {"--initial-q-deg", fmt::format("{:.17g},{:.17g},{:.17g}", hw.emulator_initial_q_deg[0],
                                                                         hw.emulator_initial_q_deg[1], hw.emulator_initial_q_deg[2])});
-      table.push_back({"robot_emulator", "", emulator, true});
+      table.push_back({"robot_emulator", "", emulator, true, false, false, "plant"});
     }
     plant_args.insert(plant_args.end(), {"--device", hw.device_file, "--connect-timeout", fmt::format("{}", config.start_timeout_s)});
     if (!robot.empty()) plant_args.insert(plant_args.end(), {"--robot", robot});
@@ -335,11 +404,16 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   const std::size_t plant_row = table.size();
   // Its participant is named as its executable (trep_plant_sim, trep_hw_bridge).
   table.push_back({plant.name, std::filesystem::path(plant.executable).filename().string(),
-                   command(plant.executable, plant_args), true, true});
+                   command(plant.executable, plant_args), true, true, false, "plant"});
 
   // Whose readers the controller and the plant wait for comes from the table (the supervisor's own
   // reader included) and the topic catalog: the names, and their count as the floor.
-  std::vector<std::string> participants = {"trep_launch"};
+  std::vector<std::string> participants;
+  if (split) {
+    for (const auto& [host, keys] : config.hosts) participants.push_back("trep_launch@" + host);
+  } else {
+    participants.push_back("trep_launch");
+  }
   for (const ProcessRow& row : table)
     if (!row.participant.empty()) participants.push_back(row.participant);
   const std::string peers = fmt::format("{}", fmt::join(participants, ","));
@@ -355,7 +429,14 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
 
   // The supervisor only starts, watches and stops: the graph first, then, once every process of it
   // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.
-  Graph graph(monitor.lifecycle());
+  // The host a row runs on when it is not this one ("" here).
+  const auto elsewhere = [&](const ProcessRow& row) -> std::string {
+    for (const auto& [host, keys] : config.hosts)
+      if (std::find(keys.begin(), keys.end(), row.placement) != keys.end()) return host == config.host ? "" : host;
+    return "";
+  };
+  Graph graph(monitor, elsewhere);
+  if (config.logger && !elsewhere(table.front()).empty()) result.log_file.clear();  // the log is on the logger's host
   for (const ProcessRow& row : table)
     if (!row.starts_the_run) graph.start(row, env);
   supervise(

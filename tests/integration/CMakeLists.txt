@@ -80,3 +80,9 @@ add_dependencies(test_play ${graph_programs} trep-log)
 # DDS Security: the secure graph, and who it refuses (domains 180-184).
 trep_add_test(test_security SOURCES test_security.cpp LIBS trep_test_support trep_dds LABEL integration)
 add_dependencies(test_security ${graph_programs} trep-topic)
+# The graph split across two network namespaces (domains 186-187). Runs alone: it times leases.
+add_executable(test_multihost test_multihost.cpp)
+target_link_libraries(test_multihost PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_multihost PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_multihost ${graph_programs})
+gtest_discover_tests(test_multihost PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)

@@ -2,6 +2,7 @@
 // Fast DDS at the edge of every process: a participant built from the QoS XML profile file,
 // typed writers and readers, wait-for-match. Only adapters include this header.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -60,6 +61,11 @@ std::string graph_partition(const std::string& graph);
 inline constexpr const char* kGraphProperty = "trep.graph";
 // The controller's participant name: the plant obeys command writers of this participant only.
 inline constexpr const char* kControllerParticipant = "trep_controller";
+// With ROS_DISCOVERY_SERVER (ip:port[;ip:port...], what the launcher of a split graph sets), the
+// participant is a client of those Discovery Servers instead of multicasting (returns true);
+// throws on a bad value. A client hears only of the endpoints it matches; `sees_everything` (a
+// tool that lists the graph) makes it a super client, which hears of all.
+bool use_discovery_server_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false);
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
 
@@ -104,6 +110,8 @@ class Participant {
   // "" if that participant is unknown (not discovered, or gone).
   std::string participant_name_of(const eprosima::fastdds::dds::InstanceHandle_t& writer) const;
   std::vector<std::string> participant_names_of(const std::vector<eprosima::fastdds::dds::InstanceHandle_t>& endpoints) const;
+  // Whether a participant named `name` is discovered now (it has not left, and its lease holds).
+  bool sees_participant(const std::string& name) const;
 
  private:
   class Discovery;
@@ -113,6 +121,7 @@ class Participant {
 
   std::string name_;
   std::string identity_;  // its DDS Security identity, "" without security
+  bool discovery_server_ = false;  // a Discovery Server's client
   std::unique_ptr<Discovery> discovery_;  // outlives participant_, which calls it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

@@ -95,7 +95,8 @@ const Topic* find(const std::string& name);
 const Topic* find_by_type(const std::string& type_name);
 // "stream" or "latched".
 const char* role_name(Role role);
-// Whether the catalog lists `process` (a participant name, e.g. trep_logger) among the topic's readers / writers.
+// Whether the catalog lists `process` (a participant name, e.g. trep_logger; "trep_launch@robot"
+// counts as trep_launch) among the topic's readers / writers.
 bool read_by(const Topic& topic, const std::string& process);
 bool written_by(const Topic& topic, const std::string& process);
 

@@ -1,6 +1,7 @@
 #pragma once
 // The deploy config: which processes make the graph (the plant swapped at deploy time), where
 // they talk (domain, graph id, QoS), and the runs the experiment runner makes of it.
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,6 +36,19 @@ struct SecurityConfig {
   std::string protection = "sign";    // command and state: sign, or encrypt
 };
 
+// Fast DDS's Discovery Server (fast-discovery-server): discovery without multicast, for a graph
+// split across hosts. The launcher of `host` starts it; every process is its client.
+struct DiscoveryServerConfig {
+  std::string host;       // "" none
+  std::string address;    // IPv4 the server listens on, reachable from every host
+  int port = 11811;
+  std::string locator() const { return address + ":" + std::to_string(port); }
+};
+
+// The placement keys of the process table: what `hosts:` places (plant: the plant process and
+// the emulator of the hardware path).
+inline const std::vector<std::string> kPlacementKeys = {"logger", "trajectory", "controller", "plant"};
+
 struct LaunchConfig {
   std::string model_file;
   std::string qos_file;
@@ -45,6 +59,12 @@ struct LaunchConfig {
   std::string plant = "sim";         // a PlantProcess key
   HwConfig hw;
   SecurityConfig security;
+  // A graph split across hosts: host name -> the placement keys it runs (each key on one host).
+  // One launcher per host (`host`, its --host) starts that host's processes and supervises the
+  // others through trep/lifecycle. Empty: the whole graph here.
+  std::map<std::string, std::vector<std::string>> hosts;
+  std::string host;
+  DiscoveryServerConfig discovery_server;
   std::string output_dir;
   double start_timeout_s = 30;
   double run_timeout_s = 600;

@@ -6,10 +6,12 @@
 // controller's diagnostics itself, so a run has its samples even without the logger.
 #include <trep.h>
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "trep/components/process.hpp"
 #include "trep/deploy/launcher.hpp"
 #include "trep/model/model.hpp"
 
@@ -30,6 +32,10 @@ struct GraphRun {
 // Makes or refreshes the security material of `security.dir` (make_security.sh under `root`);
 // throws RunInterrupted on Ctrl-C, std::runtime_error with the script's exit if it fails. Nothing when security is off.
 void prepare_security(const SecurityConfig& security, const std::string& root);
+
+// A split graph's discovery (config.discovery_server): this process and its children become the
+// server's clients, and the launcher of the server's host starts it (stopped with the pointer).
+std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config);
 
 // One run of the graph; throws RunInterrupted, or std::runtime_error naming the process or the
 // wait that failed.

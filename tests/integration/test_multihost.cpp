@@ -1,0 +1,154 @@
+// The graph split across two hosts: two network namespaces joined by a veth pair (made and
+// removed here; needs root), one launcher in each with --host, discovery through Fast DDS's
+// Discovery Server, UDP only (deploy/qos_multihost.xml), so every sample crosses the link.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <string>
+#include <thread>
+
+#include "../support/programs.hpp"
+
+using namespace trep::test_support;
+
+namespace {
+
+constexpr int kDomainSplit = 186;
+constexpr int kDomainLost = 187;
+
+// Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2).
+class TwoHosts {
+ public:
+  explicit TwoHosts(int n)
+      : tag_(std::to_string(getpid() % 100000) + "_" + std::to_string(n)),
+        subnet_("10.231." + std::to_string(n) + ".") {
+    ip({"netns", "add", control()});
+    ip({"netns", "add", robot()});
+    ip({"link", "add", control_link(), "type", "veth", "peer", "name", robot_link()});
+    ip({"link", "set", control_link(), "netns", control()});
+    ip({"link", "set", robot_link(), "netns", robot()});
+    ip({"-n", control(), "addr", "add", control_address() + "/24", "dev", control_link()});
+    ip({"-n", robot(), "addr", "add", subnet_ + "2/24", "dev", robot_link()});
+    for (const std::string& ns : {control(), robot()}) ip({"-n", ns, "link", "set", "lo", "up"});
+    ip({"-n", control(), "link", "set", control_link(), "up"});
+    ip({"-n", robot(), "link", "set", robot_link(), "up"});
+  }
+  ~TwoHosts() {
+    // Deleting a namespace deletes its end of the veth pair, and with it the other end.
+    for (const std::string& ns : {control(), robot()}) run_program({"/usr/sbin/ip", "netns", "del", ns});
+  }
+  std::string control() const { return "trepc" + tag_; }
+  std::string robot() const { return "trepr" + tag_; }
+  std::string control_link() const { return "tvc" + tag_; }
+  std::string robot_link() const { return "tvr" + tag_; }
+  std::string control_address() const { return subnet_ + "1"; }
+  std::string address_of(const std::string& host) const { return subnet_ + (host == "control" ? "1" : "2"); }
+  // Packets the robot's end of the link received.
+  long robot_rx_packets() const {
+    const ProgramResult r =
+        run_program({"/usr/sbin/ip", "netns", "exec", robot(), "cat", "/sys/class/net/" + robot_link() + "/statistics/rx_packets"});
+    return r.status == 0 ? std::stol(r.out) : -1;
+  }
+  // argv run inside namespace `ns`.
+  static std::vector<std::string> in(const std::string& ns, std::vector<std::string> argv) {
+    argv.insert(argv.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
+    return argv;
+  }
+
+ private:
+  static void ip(const std::vector<std::string>& args) {
+    std::vector<std::string> argv = {"/usr/sbin/ip"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const ProgramResult r = run_program(argv);
+    if (r.status != 0) throw std::runtime_error("ip " + args.front() + ": " + r.err);
+  }
+  std::string tag_, subnet_;
+};
+
+// The repo's scenario split: the plant on robot, the rest on control; the discovery server on
+// `server_host`.
+std::string write_split_config(const TempDir& dir, const TwoHosts& hosts, const std::string& server_host = "control") {
+  std::string config = read_file(source("deploy/scenario.yaml"));
+  config.replace(config.find("qos: deploy/qos.xml"), 19, "qos: deploy/qos_multihost.xml");
+  config += "graph: split\nhosts:\n  control: [logger, trajectory, controller]\n  robot: [plant]\n"
+            "discovery_server: {host: " + server_host + ", address: " + hosts.address_of(server_host) + ", port: 11811}\n";
+  write_file(dir.file("split.yaml"), config);
+  return dir.file("split.yaml");
+}
+
+}  // namespace
+
+// Lockstep across the link is the single-host run bit for bit, and the samples went over the wire.
+TEST(MultiHost, ASplitLockstepGraphEqualsTheSingleHostRunAndCrossesTheLink) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(1);
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, hosts);
+  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
+  TempDir robot_out("trep_robot");
+  std::vector<std::string> robot_flags = flags;
+  robot_flags.insert(robot_flags.end(), {"--host", "robot"});
+  trep::ChildProcess robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), kDomainSplit, robot_flags, config)),
+                     {}, robot_out.file("out"), robot_out.file("err"));
+  TempDir control_out("trep_control");
+  std::vector<std::string> control_flags = flags;
+  control_flags.insert(control_flags.end(), {"--host", "control"});
+  const ProgramResult control = run_program(
+      TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), kDomainSplit, control_flags, config)), {},
+      std::chrono::seconds(180));
+  const std::optional<int> robot_status = robot.wait_for(std::chrono::seconds(30));
+  ASSERT_EQ(control.status, 0) << control.err;
+  ASSERT_TRUE(robot_status.has_value());
+  EXPECT_EQ(*robot_status, 0) << read_file(robot_out.file("err"));
+  const long packets = hosts.robot_rx_packets();
+  const ScenarioRun single = run_scenario(kDomainSplit, flags);
+  ASSERT_EQ(single.result.status, 0) << single.result.err;
+  EXPECT_EQ(read_file(control_out.file("metrics.json")), single.metrics_text);
+  EXPECT_EQ(read_file(robot_out.file("metrics.json")), single.metrics_text) << "the robot's launcher saw the run live too";
+  // 4000 commands (and their acknowledgements) reached the plant over the veth link.
+  EXPECT_GT(packets, 4000);
+  EXPECT_NE(control.err.find("starting the discovery server"), std::string::npos) << control.err;
+}
+
+// The control host's processes die mid-run (kill -9, no final status): within the participants'
+// 3 s lease the discovery server (on the robot) drops them, and the robot's launcher names a
+// process lost on the other host and stops its plant. (With the server on the lost host too, the
+// robot hears of no loss: the plant's own fault stops it, 10 s without a command in lockstep.)
+TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByName) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(2);
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, hosts, "robot");
+  TempDir robot_out("trep_robot"), control_out("trep_control");
+  trep::ChildProcess robot("robot launcher",
+                           TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), kDomainLost,
+                                                                     {"--law", "pivs", "--no-plots", "--host", "robot"}, config)),
+                           {}, robot_out.file("out"), robot_out.file("err"));
+  trep::ChildProcess control("control launcher",
+                             TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), kDomainLost,
+                                                                         {"--law", "pivs", "--no-plots", "--host", "control"}, config)),
+                             {}, control_out.file("out"), control_out.file("err"));
+  // Once the plant runs, the control host's launcher and its children (killed with it) die.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (read_file(robot_out.file("err")).find("graph matched") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(read_file(robot_out.file("err")).find("graph matched"), std::string::npos) << read_file(robot_out.file("err"));
+  const auto killed_at = std::chrono::steady_clock::now();
+  for (const pid_t p : processes_on_domain(kDomainLost))
+    if (p != robot.pid() && p != control.pid()) {
+      const std::string comm = read_file("/proc/" + std::to_string(p) + "/comm");
+      if (comm.rfind("trep_plant_sim", 0) != 0 && comm.rfind("fast-discovery", 0) != 0) kill(p, SIGKILL);
+    }
+  control.send_signal(SIGKILL);
+  const std::optional<int> robot_status = robot.wait_for(std::chrono::seconds(30));
+  const double detected_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
+  ASSERT_TRUE(robot_status.has_value()) << "the robot's launcher did not end";
+  EXPECT_NE(*robot_status, 0);
+  const std::string err = read_file(robot_out.file("err"));
+  EXPECT_NE(err.find("on host 'control' lost: its participant left the domain"), std::string::npos) << err;
+  EXPECT_LT(detected_s, 8.0) << "lease 3 s, plus the graph's stop";
+  control.wait_for(std::chrono::seconds(5));
+  EXPECT_TRUE(processes_on_domain(kDomainLost).empty());
+}
