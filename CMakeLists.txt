@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(trep_r LANGUAGES CXX)
+project(trep_r LANGUAGES CXX C)  # C: the shim over Cyclone DDS's C-only IDL parser headers (components/inspect)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

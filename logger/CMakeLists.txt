@@ -13,9 +13,10 @@ add_executable(trep_mcap_bench bench/mcap_writer_bench.cpp)
 target_link_libraries(trep_mcap_bench PRIVATE trep_mcap trep_config)
 
 # The recorder process (DDS -> MCAP); trep_log_export: a topic of a log as CSV (trep-log export).
-add_library(trep_log_export STATIC src/export.cpp)
+# Both decode a log as its own schemas define the types (recorded_types.hpp).
+add_library(trep_log_export STATIC src/export.cpp src/recorded_types.cpp)
 target_include_directories(trep_log_export PUBLIC include)
-target_link_libraries(trep_log_export PUBLIC trep_mcap trep_inspect trep_idl_text fmt::fmt)
+target_link_libraries(trep_log_export PUBLIC trep_mcap trep_inspect fmt::fmt)
 
 add_executable(trep_logger src/main.cpp src/recorder.cpp)
 target_include_directories(trep_logger PRIVATE include)

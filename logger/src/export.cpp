@@ -2,16 +2,15 @@
 
 #include <fmt/format.h>
 
-#include <cstdio>
 #include <map>
 #include <memory>
 #include <set>
 #include <stdexcept>
 #include <vector>
 
-#include "trep/idl/idl_text.hpp"
 #include "trep/inspect/decode.hpp"
 #include "trep/logger/mcap.hpp"
+#include "trep/logger/recorded_types.hpp"
 
 namespace trep::logger {
 
@@ -21,29 +20,28 @@ using inspect::Field;
 void export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
   // Two passes: the columns first (sequences may grow), then the rows.
   std::vector<std::pair<std::uint64_t, std::vector<Field>>> rows;
-  std::unique_ptr<DynamicDecoder> decoder;
+  RecordedTypes types;
+  std::map<std::uint16_t, std::unique_ptr<DynamicDecoder>> decoders;  // by channel
   std::set<std::string> topics;
-  bool schema_differs = false;
-  mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
-    topics.insert(c.topic);
-    if (c.topic != topic) return;
-    if (!decoder) decoder = std::make_unique<DynamicDecoder>(c.metadata.count("dds_type") ? c.metadata.at("dds_type") : "");
-    rows.emplace_back(m.log_time_ns, std::vector<Field>{});
-    decoder->decode(m.data.data(), m.data.size(), rows.back().second);
-  });
-  const mcap::FileInfo info = mcap::read_file(path);
-  for (const mcap::Channel& c : info.channels) {
-    if (c.topic != topic) continue;
-    for (const mcap::Schema& s : info.schemas)
-      if (s.id == c.schema_id && s.data != idl::idl_text()) schema_differs = true;
-  }
+  const mcap::FileInfo info = mcap::read_file(
+      path, [&](const mcap::Schema& s) { types.add(s); },
+      [&](const mcap::Channel& c, const mcap::Message& m) {
+        topics.insert(c.topic);
+        if (c.topic != topic) return;
+        std::unique_ptr<DynamicDecoder>& decoder = decoders[c.id];
+        try {
+          if (!decoder) decoder = std::make_unique<DynamicDecoder>(types.type_of(c));
+          rows.emplace_back(m.log_time_ns, std::vector<Field>{});
+          decoder->decode(m.data.data(), m.data.size(), rows.back().second);
+        } catch (const std::exception& e) {
+          throw std::runtime_error(fmt::format("{}: {}", path, e.what()));
+        }
+      });
   if (topics.count(topic) == 0) {
     std::string list;
     for (const mcap::Channel& c : info.channels) list += (list.empty() ? "" : ", ") + c.topic;
     throw std::invalid_argument(fmt::format("{}: no topic '{}' (topics: {})", path, topic, list.empty() ? "none" : list));
   }
-  if (schema_differs)
-    std::fprintf(stderr, "trep-log: warning: the recorded IDL differs from this build's; decoded with this build's types\n");
   std::vector<std::string> columns;
   std::set<std::string> known;
   for (const auto& row : rows)

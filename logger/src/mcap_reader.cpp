@@ -781,6 +781,14 @@ FileInfo read_file(const std::string& path, const std::function<void(const Chann
   return detail::Scanner(path, hooks).run().info;
 }
 
+FileInfo read_file(const std::string& path, const std::function<void(const Schema&)>& on_schema,
+                   const std::function<void(const Channel&, const Message&)>& on_message) {
+  detail::ScanHooks hooks;
+  hooks.on_schema = on_schema;
+  hooks.on_message = on_message;
+  return detail::Scanner(path, hooks).run().info;
+}
+
 RecoverReport recover(const std::string& in, const std::string& out, const WriterOptions& options) {
   std::unique_ptr<Writer> writer;
   std::set<std::uint16_t> schemas, channels;

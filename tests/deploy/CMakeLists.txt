@@ -1,2 +1,2 @@
 trep_add_test(test_metrics SOURCES test_metrics.cpp LIBS trep_experiment)
-trep_add_test(test_run_log SOURCES test_run_log.cpp LIBS trep_experiment trep_config)
+trep_add_test(test_run_log SOURCES test_run_log.cpp LIBS trep_experiment trep_idl_text trep_config)

@@ -169,7 +169,9 @@ TEST(Logger, RecordsEverySampleOnceAndTheLogGivesTheRunsMetrics) {
   EXPECT_EQ(log.info.end_time_ns - log.info.start_time_ns, 3'999'000'000u);
   std::size_t stamped = 0;
   trep::mcap::read_file(file, [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
-    if (c.topic == trep::topics::kTrajectory.name) EXPECT_EQ(m.log_time_ns, 0u);
+    if (c.topic == trep::topics::kTrajectory.name) {
+      EXPECT_EQ(m.log_time_ns, 0u);
+    }
     if (c.topic != trep::topics::kPlantState.name && c.topic != trep::topics::kDiagnostics.name &&
         c.topic != trep::topics::kCommand.name)
       return;

@@ -11,7 +11,9 @@
 #include "../support/cdr_fuzz.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/temp_dir.hpp"
+#include "trep/idl/idl_text.hpp"
 #include "trep/inspect/decode.hpp"
+#include "trep/inspect/idl_types.hpp"
 #include "trep/experiment/run_log.hpp"
 #include "trep/logger/export.hpp"
 #include "trep/logger/mcap.hpp"
@@ -97,26 +99,30 @@ TEST(PayloadFuzz, CheckedTypesNeverThrowAndCountEveryFailure) {
   EXPECT_LT(peak_rss_kb(), kMaxPeakRss_kb);
 }
 
-// export's decoder: every payload either decodes or fails with std::runtime_error.
+// The XTypes decoder, of the compiled types (trep-topic) and of the log's IDL (export): every
+// payload either decodes or fails with std::runtime_error.
 TEST(PayloadFuzz, DynamicDecoderFailsCleanly) {
   PayloadFuzzer fuzzer(kSeed + 1);
   for (const FuzzTopic& topic : fuzz_topics()) {
-    const trep::inspect::DynamicDecoder decoder(topic.type_name);
-    std::vector<trep::inspect::Field> fields;
-    int failed = 0;
-    for (int i = 0; i < kMutationsPerTopic / 4; ++i) {
-      Mutation kind;
-      const Bytes bytes = fuzzer.mutate(topic.valid, topic.layout, kind);
-      try {
-        decoder.decode(bytes.data(), bytes.size(), fields);
-      } catch (const std::runtime_error&) {
-        ++failed;
-      } catch (const std::exception& e) {
-        ADD_FAILURE() << topic.topic << ": " << to_string(kind) << " threw something else than std::runtime_error: "
-                      << typeid(e).name() << " " << e.what();
+    const trep::inspect::DynamicDecoder compiled(topic.type_name);
+    const trep::inspect::DynamicDecoder from_idl(trep::inspect::type_from_idl(trep::idl::idl_text(), topic.type_name));
+    for (const trep::inspect::DynamicDecoder* decoder : {&compiled, &from_idl}) {
+      std::vector<trep::inspect::Field> fields;
+      int failed = 0;
+      for (int i = 0; i < kMutationsPerTopic / 4; ++i) {
+        Mutation kind;
+        const Bytes bytes = fuzzer.mutate(topic.valid, topic.layout, kind);
+        try {
+          decoder->decode(bytes.data(), bytes.size(), fields);
+        } catch (const std::runtime_error&) {
+          ++failed;
+        } catch (const std::exception& e) {
+          ADD_FAILURE() << topic.topic << ": " << to_string(kind) << " threw something else than std::runtime_error: "
+                        << typeid(e).name() << " " << e.what();
+        }
       }
+      EXPECT_GT(failed, 0) << topic.topic;
     }
-    EXPECT_GT(failed, 0) << topic.topic;
   }
   EXPECT_LT(peak_rss_kb(), kMaxPeakRss_kb);
 }
@@ -132,7 +138,7 @@ TEST(PayloadFuzz, LoadRunCountsWhatDoesNotDecode) {
     trep::mcap::Writer writer(path, {});
     std::uint32_t sequence = 0;
     for (const FuzzTopic& topic : topics) {
-      const std::uint16_t schema = writer.add_schema(topic.type_name, "omgidl", "");
+      const std::uint16_t schema = writer.add_schema(topic.type_name, "omgidl", trep::idl::idl_text());
       const std::uint16_t channel = writer.add_channel(schema, topic.topic, "cdr", {{"dds_type", topic.type_name}});
       // The plan once, valid: a second one is its own error.
       if (topic.topic == trep::dds::kTrajectoryTopic) {
@@ -174,7 +180,7 @@ TEST(PayloadFuzz, LoadRunRefusesAnUnusablePlan) {
     {
       trep::mcap::Writer writer(path, {});
       const std::uint16_t channel =
-          writer.add_channel(writer.add_schema("trep::TrajectoryPlan", "omgidl", ""), trep::dds::kTrajectoryTopic, "cdr", {});
+          writer.add_channel(writer.add_schema("trep::TrajectoryPlan", "omgidl", trep::idl::idl_text()), trep::dds::kTrajectoryTopic, "cdr", {});
       const Bytes bytes = serialize<trep::TrajectoryPlanPubSubType>(plan);
       writer.write(channel, 0, 1, 1, bytes.data(), bytes.size());
       writer.close();

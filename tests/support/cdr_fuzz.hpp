@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "trep/inspect/payload.hpp"
 #include "trep/inspect/raw_type.hpp"
 
 namespace trep::test_support {
@@ -53,15 +54,7 @@ Bytes serialize(const Msg& msg) {
 // Whether `bytes` decode as the type through the generated code (its exceptions count as failure).
 template <class PubSubType, class Msg>
 bool decodes(const Bytes& bytes, Msg& out) {
-  PubSubType type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
-  std::copy(bytes.begin(), bytes.end(), payload.data);
-  payload.length = static_cast<std::uint32_t>(bytes.size());
-  try {
-    return type.deserialize(&payload, &out);
-  } catch (const std::exception&) {
-    return false;
-  }
+  return inspect::decode_typed<PubSubType>(bytes, out);
 }
 
 // `sent` as a reader in another process receives it: Fast DDS pads the payload of a DATA

@@ -20,139 +20,128 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "cdr_value.hpp"
+
 namespace trep::inspect {
 
 namespace xt = eprosima::fastrtps::types;
+using detail::CdrValue;
+using detail::members_of;
+using detail::resolved;
 using json = nlohmann::ordered_json;  // members in declaration order
 
 struct DynamicDecoder::Impl {
   xt::DynamicType_ptr type;
-  std::unique_ptr<xt::DynamicPubSubType> pubsub;
 };
 
 namespace {
 
 std::string number(double v) { return fmt::format("{:.17g}", v); }
 
-// A typedef's underlying type.
-xt::DynamicType_ptr resolved(xt::DynamicType_ptr type) {
-  for (int depth = 0; type && type->get_kind() == xt::TK_ALIAS && depth < 16; ++depth)
-    type = type->get_descriptor()->get_base_type();
-  return type;
+// Thrown by a walk for an enum value the type has no literal for; becomes a one-line error.
+struct OutsideTheType {};
+
+std::string enum_literal(const CdrValue& v, const xt::DynamicType_ptr& type) {
+  for (const auto& [id, member] : members_of(type))
+    if (id == v.bits) return member->get_name();
+  throw OutsideTheType{};
 }
 
-// Members in declaration (id) order.
-std::map<xt::MemberId, xt::DynamicTypeMember*> members_of(const xt::DynamicType_ptr& type) {
-  std::map<xt::MemberId, xt::DynamicTypeMember*> members;
-  type->get_all_members(members);
-  return members;
+// The scalar's bits as the type T of the same size (a double bit for bit, an int16 with its sign).
+template <class T, class Bits>
+T as(const CdrValue& v) {
+  const Bits bits = static_cast<Bits>(v.bits);
+  T value;
+  static_assert(sizeof value == sizeof bits);
+  std::memcpy(&value, &bits, sizeof value);
+  return value;
 }
 
-std::string enum_literal(xt::DynamicData* d, xt::MemberId id) {
-  std::string text;
-  if (d->get_enum_value(text, id) == xt::ReturnCode_t::RETCODE_OK) return text;
-  std::uint32_t value = 0;
-  d->get_enum_value(value, id);
-  return std::to_string(value);
-}
-
-// The value of element `id` (a member id, or an index inside a collection) of kind `kind`.
-std::string scalar(xt::DynamicData* d, xt::MemberId id, xt::TypeKind kind) {
-  switch (kind) {
-    case xt::TK_FLOAT64: return number(d->get_float64_value(id));
-    case xt::TK_FLOAT32: return number(d->get_float32_value(id));
-    case xt::TK_UINT64: return std::to_string(d->get_uint64_value(id));
-    case xt::TK_INT64: return std::to_string(d->get_int64_value(id));
-    case xt::TK_UINT32: return std::to_string(d->get_uint32_value(id));
-    case xt::TK_INT32: return std::to_string(d->get_int32_value(id));
-    case xt::TK_UINT16: return std::to_string(d->get_uint16_value(id));
-    case xt::TK_INT16: return std::to_string(d->get_int16_value(id));
-    case xt::TK_BYTE: return std::to_string(d->get_byte_value(id));
-    case xt::TK_CHAR8: return std::string(1, d->get_char8_value(id));
-    case xt::TK_BOOLEAN: return d->get_bool_value(id) ? "1" : "0";
-    case xt::TK_STRING8: return d->get_string_value(id);
-    case xt::TK_ENUM: return enum_literal(d, id);
-    default: throw std::runtime_error(fmt::format("unsupported member kind {}", static_cast<int>(kind)));
+std::string scalar(const CdrValue& v, const xt::DynamicType_ptr& type) {
+  switch (type->get_kind()) {
+    case xt::TK_FLOAT64: return number(as<double, std::uint64_t>(v));
+    case xt::TK_FLOAT32: return number(as<float, std::uint32_t>(v));
+    case xt::TK_UINT64: return std::to_string(v.bits);
+    case xt::TK_INT64: return std::to_string(as<std::int64_t, std::uint64_t>(v));
+    case xt::TK_UINT32: return std::to_string(as<std::uint32_t, std::uint32_t>(v));
+    case xt::TK_INT32: return std::to_string(as<std::int32_t, std::uint32_t>(v));
+    case xt::TK_UINT16: return std::to_string(as<std::uint16_t, std::uint16_t>(v));
+    case xt::TK_INT16: return std::to_string(as<std::int16_t, std::uint16_t>(v));
+    case xt::TK_BYTE: return std::to_string(v.bits);
+    case xt::TK_CHAR8: return std::string(1, as<char, std::uint8_t>(v));
+    case xt::TK_BOOLEAN: return v.bits != 0 ? "1" : "0";
+    case xt::TK_STRING8: return v.text;
+    case xt::TK_ENUM: return enum_literal(v, type);
+    default: throw std::runtime_error(fmt::format("unsupported member kind {}", static_cast<int>(type->get_kind())));
   }
 }
 
-json scalar_json(xt::DynamicData* d, xt::MemberId id, xt::TypeKind kind) {
-  switch (kind) {
+json scalar_json(const CdrValue& v, const xt::DynamicType_ptr& type) {
+  switch (type->get_kind()) {
     case xt::TK_FLOAT64: {
-      const double v = d->get_float64_value(id);
-      return std::isfinite(v) ? json(v) : json(number(v));  // JSON has no NaN or infinity
+      const double d = as<double, std::uint64_t>(v);
+      return std::isfinite(d) ? json(d) : json(number(d));  // JSON has no NaN or infinity
     }
     case xt::TK_FLOAT32: {
-      const double v = d->get_float32_value(id);
-      return std::isfinite(v) ? json(v) : json(number(v));
+      const double d = as<float, std::uint32_t>(v);
+      return std::isfinite(d) ? json(d) : json(number(d));
     }
-    case xt::TK_UINT64: return d->get_uint64_value(id);
-    case xt::TK_INT64: return d->get_int64_value(id);
-    case xt::TK_UINT32: return d->get_uint32_value(id);
-    case xt::TK_INT32: return d->get_int32_value(id);
-    case xt::TK_UINT16: return d->get_uint16_value(id);
-    case xt::TK_INT16: return d->get_int16_value(id);
-    case xt::TK_BYTE: return d->get_byte_value(id);
-    case xt::TK_CHAR8: return std::string(1, d->get_char8_value(id));
-    case xt::TK_BOOLEAN: return d->get_bool_value(id);
-    case xt::TK_STRING8: return d->get_string_value(id);
-    case xt::TK_ENUM: return enum_literal(d, id);
-    default: throw std::runtime_error(fmt::format("unsupported member kind {}", static_cast<int>(kind)));
+    case xt::TK_UINT64: return v.bits;
+    case xt::TK_INT64: return as<std::int64_t, std::uint64_t>(v);
+    case xt::TK_UINT32: return as<std::uint32_t, std::uint32_t>(v);
+    case xt::TK_INT32: return as<std::int32_t, std::uint32_t>(v);
+    case xt::TK_UINT16: return as<std::uint16_t, std::uint16_t>(v);
+    case xt::TK_INT16: return as<std::int16_t, std::uint16_t>(v);
+    case xt::TK_BYTE: return v.bits;
+    case xt::TK_CHAR8: return std::string(1, as<char, std::uint8_t>(v));
+    case xt::TK_BOOLEAN: return v.bits != 0;
+    case xt::TK_STRING8: return v.text;
+    case xt::TK_ENUM: return enum_literal(v, type);
+    default: throw std::runtime_error(fmt::format("unsupported member kind {}", static_cast<int>(type->get_kind())));
   }
 }
 
-void walk(xt::DynamicData* data, const xt::DynamicType_ptr& type, const std::string& prefix, std::vector<Field>& out);
-json walk_json(xt::DynamicData* data, const xt::DynamicType_ptr& type);
+void walk(const CdrValue& v, const xt::DynamicType_ptr& type, const std::string& prefix, std::vector<Field>& out);
 
-void walk_value(xt::DynamicData* parent, xt::MemberId id, const xt::DynamicType_ptr& declared, const std::string& name,
-                std::vector<Field>& out) {
+void walk_value(const CdrValue& v, const xt::DynamicType_ptr& declared, const std::string& name, std::vector<Field>& out) {
   const xt::DynamicType_ptr type = resolved(declared);
   const xt::TypeKind kind = type->get_kind();
   if (kind == xt::TK_STRUCTURE) {
-    xt::DynamicData* nested = parent->loan_value(id);
-    walk(nested, type, name + ".", out);
-    parent->return_loaned_value(nested);
+    walk(v, type, name + ".", out);
   } else if (kind == xt::TK_ARRAY || kind == xt::TK_SEQUENCE) {
-    xt::DynamicData* items = parent->loan_value(id);
     const xt::DynamicType_ptr element = type->get_descriptor()->get_element_type();
-    const std::uint32_t n = items->get_item_count();
-    for (std::uint32_t i = 0; i < n; ++i) walk_value(items, i, element, fmt::format("{}[{}]", name, i), out);
-    parent->return_loaned_value(items);
+    for (std::size_t i = 0; i < v.items.size(); ++i) walk_value(v.items[i], element, fmt::format("{}[{}]", name, i), out);
   } else {
-    out.push_back({name, scalar(parent, id, kind)});
+    out.push_back({name, scalar(v, type)});
   }
 }
 
-void walk(xt::DynamicData* data, const xt::DynamicType_ptr& type, const std::string& prefix, std::vector<Field>& out) {
-  for (const auto& [id, member] : members_of(type))
-    walk_value(data, id, member->get_descriptor()->get_type(), prefix + member->get_name(), out);
+void walk(const CdrValue& v, const xt::DynamicType_ptr& type, const std::string& prefix, std::vector<Field>& out) {
+  const auto members = members_of(type);
+  for (std::size_t i = 0; i < members.size(); ++i)
+    walk_value(v.items.at(i), members[i].second->get_descriptor()->get_type(), prefix + members[i].second->get_name(), out);
 }
 
-json walk_value_json(xt::DynamicData* parent, xt::MemberId id, const xt::DynamicType_ptr& declared) {
+json walk_json(const CdrValue& v, const xt::DynamicType_ptr& type);
+
+json walk_value_json(const CdrValue& v, const xt::DynamicType_ptr& declared) {
   const xt::DynamicType_ptr type = resolved(declared);
   const xt::TypeKind kind = type->get_kind();
-  if (kind == xt::TK_STRUCTURE) {
-    xt::DynamicData* nested = parent->loan_value(id);
-    json value = walk_json(nested, type);
-    parent->return_loaned_value(nested);
-    return value;
-  }
+  if (kind == xt::TK_STRUCTURE) return walk_json(v, type);
   if (kind == xt::TK_ARRAY || kind == xt::TK_SEQUENCE) {
-    xt::DynamicData* items = parent->loan_value(id);
     const xt::DynamicType_ptr element = type->get_descriptor()->get_element_type();
     json value = json::array();
-    const std::uint32_t n = items->get_item_count();
-    for (std::uint32_t i = 0; i < n; ++i) value.push_back(walk_value_json(items, i, element));
-    parent->return_loaned_value(items);
+    for (const CdrValue& item : v.items) value.push_back(walk_value_json(item, element));
     return value;
   }
-  return scalar_json(parent, id, kind);
+  return scalar_json(v, type);
 }
 
-json walk_json(xt::DynamicData* data, const xt::DynamicType_ptr& type) {
+json walk_json(const CdrValue& v, const xt::DynamicType_ptr& type) {
   json object = json::object();
-  for (const auto& [id, member] : members_of(type))
-    object[member->get_name()] = walk_value_json(data, id, member->get_descriptor()->get_type());
+  const auto members = members_of(type);
+  for (std::size_t i = 0; i < members.size(); ++i)
+    object[members[i].second->get_name()] = walk_value_json(v.items.at(i), members[i].second->get_descriptor()->get_type());
   return object;
 }
 
@@ -373,47 +362,24 @@ xt::DynamicType_ptr compiled_type(const std::string& type_name) {
 DynamicDecoder::DynamicDecoder(const std::string& type_name) : impl_(std::make_unique<Impl>()) {
   impl_->type = compiled_type(type_name);
   if (!impl_->type) throw std::invalid_argument(fmt::format("type '{}' is not defined in idl/trep.idl", type_name));
-  impl_->pubsub = std::make_unique<xt::DynamicPubSubType>(impl_->type);
 }
 
 DynamicDecoder::DynamicDecoder(xt::DynamicType_ptr type) : impl_(std::make_unique<Impl>()) {
   impl_->type = resolved(type);
   if (!impl_->type || impl_->type->get_kind() != xt::TK_STRUCTURE)
     throw std::invalid_argument("only structure types can be decoded");
-  impl_->pubsub = std::make_unique<xt::DynamicPubSubType>(impl_->type);
 }
 
 DynamicDecoder::~DynamicDecoder() = default;
 
 const xt::DynamicType_ptr& DynamicDecoder::type() const { return impl_->type; }
 
-namespace {
-xt::DynamicData_ptr deserialize(xt::DynamicPubSubType& pubsub, const xt::DynamicType_ptr& type, const std::uint8_t* data,
-                                std::size_t size) {
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(size));
-  std::memcpy(payload.data, data, size);
-  payload.length = static_cast<std::uint32_t>(size);
-  xt::DynamicData_ptr sample(xt::DynamicDataFactory::get_instance()->create_data(type));
-  bool ok = false;
-  try {
-    ok = pubsub.deserialize(&payload, sample.get());
-  } catch (const std::exception&) {
-    ok = false;  // Fast CDR throws NotEnoughMemoryException on a short payload
-  }
-  if (!ok) throw std::runtime_error(fmt::format("payload of {} bytes does not decode as {}", size, type->get_name()));
-  return sample;
-}
-}  // namespace
-
-// Runs a walk over decoded data: DynamicData's getters throw a bare ReturnCode_t for a value the
-// type does not define (an enum's), which becomes a one-line error here.
+// Runs a walk over a decoded sample: an enum value the type has no literal for becomes a one-line error.
 template <class Walk>
-void outside_the_type(std::size_t size, const std::string& type_name, Walk&& walk_data) {
+void outside_the_type(std::size_t size, const std::string& type_name, Walk&& walk_sample) {
   try {
-    walk_data();
-  } catch (const std::exception&) {
-    throw;
-  } catch (...) {
+    walk_sample();
+  } catch (const OutsideTheType&) {
     throw std::runtime_error(
         fmt::format("payload of {} bytes does not decode as {}: a value outside the type", size, type_name));
   }
@@ -421,14 +387,14 @@ void outside_the_type(std::size_t size, const std::string& type_name, Walk&& wal
 
 void DynamicDecoder::decode(const std::uint8_t* data, std::size_t size, std::vector<Field>& out) const {
   out.clear();
-  const xt::DynamicData_ptr sample = deserialize(*impl_->pubsub, impl_->type, data, size);
-  outside_the_type(size, impl_->type->get_name(), [&] { walk(sample.get(), impl_->type, "", out); });
+  const CdrValue sample = detail::read_cdr(impl_->type, data, size);
+  outside_the_type(size, impl_->type->get_name(), [&] { walk(sample, impl_->type, "", out); });
 }
 
 std::string DynamicDecoder::decode_json(const std::uint8_t* data, std::size_t size) const {
-  const xt::DynamicData_ptr sample = deserialize(*impl_->pubsub, impl_->type, data, size);
+  const CdrValue sample = detail::read_cdr(impl_->type, data, size);
   std::string text;
-  outside_the_type(size, impl_->type->get_name(), [&] { text = walk_json(sample.get(), impl_->type).dump(); });
+  outside_the_type(size, impl_->type->get_name(), [&] { text = walk_json(sample, impl_->type).dump(); });
   return text;
 }
 

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <stdexcept>
 
@@ -18,26 +19,48 @@
 #include "trep/components/temp_dir.hpp"
 #include "trep/components/topics.hpp"
 #include "trep/controller/friction_model.hpp"
-#include "trep/idl/idl_text.hpp"
 #include "trep/inspect/decode.hpp"
+#include "trep/inspect/payload.hpp"
+#include "trep/inspect/sample_converter.hpp"
+#include "trep/logger/recorded_types.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
 namespace trep::experiment {
 
 namespace {
 
+// A topic the analysis reads, decoded as the log's own IDL defines its type, into this build's type:
+// members are matched by name, and those the analysis reads (`needed`) must be in the log's type.
 template <class PubSub, class Msg>
-bool decode_typed(const mcap::Message& m, Msg& out) {
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
-  std::copy(m.data.begin(), m.data.end(), payload.data);
-  payload.length = static_cast<std::uint32_t>(m.data.size());
-  PubSub type;
-  try {
-    return type.deserialize(&payload, &out);
-  } catch (const std::exception&) {
-    return false;
+class RecordedTopic {
+ public:
+  explicit RecordedTopic(std::vector<std::string> needed) : needed_(std::move(needed)) {}
+
+  // False if the message does not decode; throws std::runtime_error naming the topic, the type and
+  // the member if the log's type lacks a needed one.
+  bool decode(logger::RecordedTypes& types, const mcap::Channel& c, const mcap::Message& m, Msg& out) {
+    std::unique_ptr<inspect::SampleConverter>& converter = converters_[c.id];
+    if (!converter) {
+      PubSub type;
+      try {
+        converter = std::make_unique<inspect::SampleConverter>(types.type_of(c), inspect::compiled_type(type.getName()),
+                                                               needed_);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(fmt::format("{}: {} (the analysis reads it)", c.topic, e.what()));
+      }
+    }
+    if (converter->same_layout()) return inspect::decode_typed<PubSub>(m.data, out);
+    try {
+      return inspect::decode_typed<PubSub>(converter->convert(m.data.data(), m.data.size()), out);
+    } catch (const std::runtime_error&) {
+      return false;
+    }
   }
-}
+
+ private:
+  std::vector<std::string> needed_;
+  std::map<std::uint16_t, std::unique_ptr<inspect::SampleConverter>> converters_;  // by channel
+};
 
 template <class Msg>
 void sort_by_seq(std::vector<Msg>& v) {
@@ -71,21 +94,30 @@ RunLog load_run(const std::string& path) {
   RunLog run;
   run.path = path;
   std::size_t undecodable = 0, plans = 0;
-  run.info = mcap::read_file(path, [&](const mcap::Channel& c, const mcap::Message& m) {
+  logger::RecordedTypes types;
+  // The members metrics_of, identify_friction, the plots and the launcher's summary read.
+  RecordedTopic<PlantStatePubSubType, PlantState> states(
+      {"seq", "stamp_s", "q", "dq", "ddq", "base_x_m", "base_ddx_m_s2", "tau_applied", "late_commands"});
+  RecordedTopic<ControllerDiagnosticsPubSubType, ControllerDiagnostics> diagnostics(
+      {"seq", "plan_time_s", "law", "x", "tip_error", "base_x_m", "ddq", "tau_applied", "plant_safe_stop", "det_jjt"});
+  RecordedTopic<BaseEstimatePubSubType, BaseEstimate> base_estimates(
+      {"seq", "stiffness_n_m", "damping_n_s_m", "natural_frequency_hz", "damping_ratio", "valid"});
+  RecordedTopic<TrajectoryPlanPubSubType, TrajectoryPlan> plan({"name", "t_origin_s", "segments"});
+  const auto on_message = [&](const mcap::Channel& c, const mcap::Message& m) {
     bool ok = true;
     if (c.topic == topics::kPlantState.name) {
-      ok = decode_typed<PlantStatePubSubType>(m, run.states.emplace_back());
+      ok = states.decode(types, c, m, run.states.emplace_back());
       if (!ok) run.states.pop_back();
     } else if (c.topic == topics::kDiagnostics.name) {
-      ok = decode_typed<ControllerDiagnosticsPubSubType>(m, run.diagnostics.emplace_back());
+      ok = diagnostics.decode(types, c, m, run.diagnostics.emplace_back());
       if (!ok) run.diagnostics.pop_back();
     } else if (c.topic == topics::kBaseEstimate.name) {
       BaseEstimate e;
-      ok = decode_typed<BaseEstimatePubSubType>(m, e);
+      ok = base_estimates.decode(types, c, m, e);
       if (ok && (!run.base_estimate || e.seq() >= run.base_estimate->seq())) run.base_estimate = e;
     } else if (c.topic == topics::kTrajectory.name) {
       TrajectoryPlan msg;
-      ok = decode_typed<TrajectoryPlanPubSubType>(m, msg);
+      ok = plan.decode(types, c, m, msg);
       if (ok) {
         try {
           run.plan = trajectory::from_message(msg);
@@ -96,7 +128,15 @@ RunLog load_run(const std::string& path) {
       }
     }
     if (!ok) ++undecodable;
-  });
+  };
+  try {
+    run.info = mcap::read_file(path, [&](const mcap::Schema& s) { types.add(s); }, on_message);
+  } catch (const mcap::McapError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    throw std::runtime_error(what.rfind(path + ": ", 0) == 0 ? what : fmt::format("{}: {}", path, what));
+  }
   if (undecodable > 0) throw std::runtime_error(fmt::format("{}: {} messages do not decode", path, undecodable));
   // A log of one graph: one writer of each topic the metrics read, and each seq once (a mixed log
   // has neither). Commands are not read: a stray command writer is the plant's to ignore.

@@ -17,7 +17,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <deque>
 #include <map>
 #include <memory>
@@ -31,6 +30,7 @@
 #include "trep/components/shutdown.hpp"
 #include "trep/components/topics.hpp"
 #include "trep/inspect/decode.hpp"
+#include "trep/inspect/payload.hpp"
 #include "trep/inspect/raw_type.hpp"
 
 namespace {
@@ -566,11 +566,8 @@ int run_pub(const Options& o, const std::string& topic, const std::string& field
     throw NothingFound(fmt::format("{}: no reader on {} matched within {:g} s: nothing published", topic, o.where(), o.timeout_s));
   observer.settle(milliseconds(300), milliseconds(300), milliseconds(1000));  // the other readers of the topic too
 
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
-  std::memcpy(payload.data, bytes.data(), bytes.size());
-  payload.length = static_cast<std::uint32_t>(bytes.size());
   void* sample = support->createData();
-  const bool ok = support->deserialize(&payload, sample) && writer->write(sample);
+  const bool ok = inspect::deserialize_payload(*support, bytes.data(), bytes.size(), sample) && writer->write(sample);
   support->deleteData(sample);
   if (!ok) throw std::runtime_error(fmt::format("{}: the write failed", topic));
   const bool acknowledged =

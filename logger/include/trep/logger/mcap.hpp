@@ -142,6 +142,9 @@ struct FileInfo {
 // its messages is delivered) and the scan goes on with the next record. Messages are delivered in
 // file order; `Message::data` is reused between calls.
 FileInfo read_file(const std::string& path, const std::function<void(const Channel&, const Message&)>& on_message = {});
+// The same, handing over each schema too, before the first message of a channel that uses it.
+FileInfo read_file(const std::string& path, const std::function<void(const Schema&)>& on_schema,
+                   const std::function<void(const Channel&, const Message&)>& on_message);
 
 // Rewrites what is readable of `in` (e.g. a .mcap.active left by a kill -9) into a complete,
 // indexed `out` (written as `out + ".recover"`, then renamed; `in` may equal `out`). Schema and

@@ -2,8 +2,9 @@
 // Samples through their XTypes description, with no code per type: decoding the CDR payload of a
 // sample (encapsulation header included) into flat fields (arrays as q[0], q[1]; nested members
 // as segments[0].kind) or JSON, encoding one from YAML field values, and describing the type.
-// The description is a DynamicType: built from our compiled TypeObjects (idl/trep.idl) or from one
-// a writer announced in discovery.
+// The description is a DynamicType: built from our compiled TypeObjects (idl/trep.idl), from IDL
+// text (idl_types.hpp, e.g. a log's schema) or from one a writer announced in discovery. Decoding
+// reads the CDR itself, so every value is exactly what was sent (a -0.0 in an array included).
 #include <fastrtps/types/DynamicTypePtr.h>
 
 #include <cstdint>
