@@ -41,6 +41,7 @@
 #include "cyclictest.hpp"
 #include "trep/components/app.hpp"
 #include "trep/components/dds.hpp"
+#include "trep/components/paths.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
@@ -271,7 +272,8 @@ using CommandReader = trep::dds::Reader<trep::JointCommand, trep::JointCommandPu
 
 // The controller's role: answers each state from inside its state listener, under a lock, as
 // trep_controller does, once all `command_readers` have matched (the controller waits for them too).
-int run_controller_role(const trep::dds::DdsOptions& dds, Delivery delivery, int command_readers) {
+int run_controller_role(trep::dds::DdsOptions dds, Delivery delivery, int command_readers) {
+  dds.identity = trep::dds::kControllerParticipant;  // with --security: the controller's grants
   trep::dds::Participant participant("trep_bench_controller", dds);
   CommandWriter commands(participant, trep::topics::kCommand.name, trep::topics::kCommand.writer_profile);
   std::mutex mutex;
@@ -291,7 +293,8 @@ int run_controller_role(const trep::dds::DdsOptions& dds, Delivery delivery, int
 }
 
 // The logger's role: a passive participant reading state and command, as trep_logger does.
-int run_logger_role(const trep::dds::DdsOptions& dds, Delivery delivery) {
+int run_logger_role(trep::dds::DdsOptions dds, Delivery delivery) {
+  dds.identity = "trep_logger";
   trep::dds::Participant participant("trep_bench_logger", dds);
   std::atomic<std::uint64_t> received{0};
   StateReader states(participant, trep::topics::kPlantState.name, stream_reader_profile(delivery),
@@ -316,6 +319,11 @@ trep::PlantState sample_state() {
 
 // The plant's role: its command listener writes the next state, as the lockstep plant steps and
 // publishes inside it. A round trip is the time from one state's write to the next one's.
+trep::dds::DdsOptions with_identity(trep::dds::DdsOptions dds, const std::string& identity) {
+  dds.identity = identity;
+  return dds;
+}
+
 class PingPongPlant {
  public:
   PingPongPlant(const trep::dds::DdsOptions& dds, Delivery delivery, std::size_t states)
@@ -323,7 +331,7 @@ class PingPongPlant {
         state_(sample_state()),
         write_times_(states),
         resent_(states, false),
-        participant_("trep_bench_plant", dds),
+        participant_("trep_bench_plant", with_identity(dds, kPlantParticipant)),
         state_writer_(participant_, trep::topics::kPlantState.name, trep::topics::kPlantState.writer_profile),
         command_reader_(participant_, trep::topics::kCommand.name, stream_reader_profile(delivery),
                         [this](const trep::JointCommand& c, const auto&) { on_command(c.seq()); }) {}
@@ -422,9 +430,10 @@ PingPongRun run_pingpong_once(const BenchOptions& options, const trep::dds::DdsO
   dds.graph = unique_graph("pingpong");
   const int readers = logger_role ? 2 : 1;
   PingPongPlant plant(dds, delivery, static_cast<std::size_t>(options.warmup + options.round_trips) + 1);
-  const std::vector<std::string> common = {"--domain", std::to_string(dds.domain_id), "--qos", dds.qos_file,
-                                           "--graph", dds.graph, "--log-level", "warn", "--reliability",
-                                           delivery_name(delivery)};
+  std::vector<std::string> common = {"--domain", std::to_string(dds.domain_id), "--qos", dds.qos_file,
+                                     "--graph", dds.graph, "--log-level", "warn", "--reliability",
+                                     delivery_name(delivery)};
+  if (!dds.security_dir.empty()) common.insert(common.end(), {"--security", dds.security_dir});
   auto role_argv = [&](const std::string& role, std::vector<std::string> extra) {
     std::vector<std::string> argv = {self, "--role", role};
     argv.insert(argv.end(), common.begin(), common.end());
@@ -700,15 +709,17 @@ json read_json(const fs::path& path) {
 }
 
 // The scenario's pivs run (trajectory, controller, plant; the logger too if `with_logger`).
+// With `base.security_dir`, the graph is --secure with that material (the observer joins as trep_topic).
 LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
-  PlantLoopClock loop_clock(dds);
+  PlantLoopClock loop_clock(with_identity(dds, "trep_topic"));
   std::vector<std::string> argv = {(build_dir / "deploy/trep_launch").string(), "--law", "pivs", "--domain",
                                    std::to_string(dds.domain_id), "--graph", dds.graph, "--qos", dds.qos_file, "--out",
                                    tmp.file("out"), "--no-plots", "--log-level", "warn"};
   if (!with_logger) argv.push_back("--no-logger");
+  if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
   trep::ChildProcess launch("trep_launch", argv, {}, tmp.file("launch.out"), tmp.file("launch.err"));
   const int status = wait_child(launch, 600s);
   if (status != 0)
@@ -1054,7 +1065,24 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                                    {Delivery::BestEffort, true, {}, {}}};
   std::size_t sample_bytes = 0;
   std::vector<LockstepRun> lockstep[2];  // logger off, on
-  std::optional<std::string> pingpong_error, lockstep_error;
+  std::optional<std::string> pingpong_error, lockstep_error, security_error;
+  // DDS Security's cost: the reliable ping-pong and the lockstep run with the logger, secure, next
+  // to the plain ones of the same repetition (material made once, by the repo's script).
+  std::vector<Stats> secure_rtt_us;
+  std::vector<LockstepRun> secure_lockstep;
+  std::optional<trep::TempDir> security_material;
+  if (options.wants("security")) {
+    security_material.emplace("trep_bench_security");
+    trep::ChildProcess script("make_security", {trep::source_path("deploy/security/make_security.sh"),
+                                                security_material->path()}, {}, security_material->file("script.out"),
+                              security_material->file("script.err"));
+    if (const int status = wait_child(script, 120s); status != 0)
+      security_error = "deploy/security/make_security.sh failed: " + read_text(security_material->file("script.err"));
+  }
+  auto secure = [&](trep::dds::DdsOptions d) {
+    d.security_dir = security_material->path();
+    return d;
+  };
   auto failure = [](const std::exception& e) {
     throw_if_interrupted();
     progress(e.what());
@@ -1088,6 +1116,15 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
         }
       } catch (const std::exception& e) {
         pingpong_error = failure(e);
+      }
+    }
+    if (options.wants("security") && !security_error) {
+      progress("DDS Security: secure reliable ping-pong and lockstep scenario (logger on)" + of);
+      try {
+        secure_rtt_us.push_back(run_pingpong_once(options, secure(domain(0)), Delivery::Reliable, false, self.string()).rtt_us);
+        secure_lockstep.push_back(run_lockstep_once(build_dir, secure(domain(1)), true));
+      } catch (const std::exception& e) {
+        security_error = failure(e);
       }
     }
     if (options.wants("lockstep") && !lockstep_error) {
@@ -1221,6 +1258,33 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     }
   }
 
+  if (options.wants("security")) {
+    if (security_error) {
+      figures["secure_pingpong_rtt_us"] = failed_figure(*security_error, Target::none());
+    } else {
+      figures["secure_pingpong_rtt_us"] = stats_figure(
+          p50_p99_mean(secure_rtt_us), "us", false, Target::none(), "p50",
+          "the reliable listener ping-pong (raw_pingpong_rtt_us's) with DDS Security: authenticated, access "
+          "controlled, command and state submessages signed (deploy/security/make_security.sh)");
+      std::vector<double> step;
+      for (const LockstepRun& run : secure_lockstep) step.push_back(run.step_us());
+      figures["secure_lockstep_step_us"]["secure"] = scalar_figure(
+          spread_of(step), "us", true, Target::none(), "lockstep_step_us.logger_on's measure, launched with --secure");
+      if (lockstep[1].size() == secure_lockstep.size()) {
+        std::vector<double> ratio;
+        for (std::size_t r = 0; r < secure_lockstep.size(); ++r)
+          ratio.push_back(secure_lockstep[r].step_us() / lockstep[1][r].step_us());
+        figures["secure_lockstep_step_us"]["ratio"] = scalar_figure(
+            spread_of(ratio), "", true, Target::none(), "secure / plain step (logger on), pairs of the same repetition");
+      }
+      if (variants[0].rtt_us.size() == secure_rtt_us.size()) {
+        std::vector<double> ratio;
+        for (std::size_t r = 0; r < secure_rtt_us.size(); ++r) ratio.push_back(secure_rtt_us[r].mean / variants[0].rtt_us[r].mean);
+        figures["secure_pingpong_rtt_ratio"] = scalar_figure(
+            spread_of(ratio), "", false, Target::none(), "secure / plain reliable ping-pong, means of the same repetition");
+      }
+    }
+  }
   if (options.wants("mcap")) {
     measured(figures, {"mcap_writer_mb_s"}, Target::none(), [&] {
       std::vector<double> mb_s;
@@ -1409,8 +1473,8 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--only", options.only,
-                 "run only these parts: plant, law, pingpong, lockstep, mcap, recorder, realtime, bridge (comma-separated)")
-      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "mcap", "recorder", "realtime", "bridge"}))
+                 "run only these parts: plant, law, pingpong, lockstep, security, mcap, recorder, realtime, bridge (comma-separated)")
+      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "security", "mcap", "recorder", "realtime", "bridge"}))
       ->delimiter(',');
   std::string role, reliability = "reliable";
   int command_readers = 1;
