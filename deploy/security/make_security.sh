@@ -56,8 +56,10 @@ make_ca() {  # name, common name
 make_ca identity_ca "TREP-R identity CA"
 make_ca permissions_ca "TREP-R permissions CA"
 
+# Written aside and renamed: a process of another launch sharing DIR may be reading them now.
 sign() {  # document in, signed out: S/MIME with the permissions CA, as DDS Security's access control expects
-  openssl smime -sign -text -in "$1" -out "$2" -signer "$dir/permissions_ca.pem" -inkey "$dir/private/permissions_ca.key"
+  openssl smime -sign -text -in "$1" -out "$2.tmp" -signer "$dir/permissions_ca.pem" -inkey "$dir/private/permissions_ca.key"
+  mv -f "$2.tmp" "$2"
 }
 
 xml_list() {  # tag, space-separated patterns
@@ -87,7 +89,7 @@ for entry in "${roles[@]}"; do
     echo "make_security: made identity $role"
   fi
   subject=$(openssl x509 -in "$cert" -noout -subject -nameopt RFC2253 | sed 's/^subject=//')
-  cat >"$dir/$role/permissions.xml" <<XML
+  cat >"$dir/$role/permissions.xml.tmp" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_permissions.xsd">
@@ -108,6 +110,7 @@ $(rule subscribe "$subscribes" "$partitions")
   </permissions>
 </dds>
 XML
+  mv -f "$dir/$role/permissions.xml.tmp" "$dir/$role/permissions.xml"
   sign "$dir/$role/permissions.xml" "$dir/$role/permissions.p7s"
 done
 
@@ -129,7 +132,7 @@ topic_rule() {  # expression, submessage protection
         </topic_rule>
 XML
 }
-cat >"$dir/governance.xml" <<XML
+cat >"$dir/governance.xml.tmp" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_governance.xsd">
@@ -150,6 +153,7 @@ $(topic_rule '*' NONE)
   </domain_access_rules>
 </dds>
 XML
+mv -f "$dir/governance.xml.tmp" "$dir/governance.xml"
 sign "$dir/governance.xml" "$dir/governance.p7s"
 echo "$protection" >"$dir/protection"
 set +f

@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -16,6 +17,7 @@ namespace {
 
 constexpr int kDomainSplit = 186;
 constexpr int kDomainLost = 187;
+constexpr int kDomainDelay = 188;
 
 // Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2).
 class TwoHosts {
@@ -77,6 +79,29 @@ std::string write_split_config(const TempDir& dir, const TwoHosts& hosts, const 
   return dir.file("split.yaml");
 }
 
+// Both launchers of one split run, the robot's in the background; what each wrote.
+struct SplitRun {
+  ProgramResult control;
+  std::optional<int> robot_status;
+  std::string robot_err, control_metrics, robot_metrics;
+};
+SplitRun run_split(const TwoHosts& hosts, const std::string& config, int domain, const std::vector<std::string>& flags) {
+  TempDir robot_out("trep_robot"), control_out("trep_control");
+  std::vector<std::string> robot_flags = flags, control_flags = flags;
+  robot_flags.insert(robot_flags.end(), {"--host", "robot"});
+  control_flags.insert(control_flags.end(), {"--host", "control"});
+  trep::ChildProcess robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), domain, robot_flags, config)),
+                           {}, robot_out.file("out"), robot_out.file("err"));
+  SplitRun run;
+  run.control = run_program(TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), domain, control_flags, config)), {},
+                            std::chrono::seconds(180));
+  run.robot_status = robot.wait_for(std::chrono::seconds(30));
+  run.robot_err = read_file(robot_out.file("err"));
+  run.control_metrics = read_file(control_out.file("metrics.json"));
+  run.robot_metrics = read_file(robot_out.file("metrics.json"));
+  return run;
+}
+
 }  // namespace
 
 // Lockstep across the link is the single-host run bit for bit, and the samples went over the wire.
@@ -86,29 +111,34 @@ TEST(MultiHost, ASplitLockstepGraphEqualsTheSingleHostRunAndCrossesTheLink) {
   TempDir dir("trep_split");
   const std::string config = write_split_config(dir, hosts);
   const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
-  TempDir robot_out("trep_robot");
-  std::vector<std::string> robot_flags = flags;
-  robot_flags.insert(robot_flags.end(), {"--host", "robot"});
-  trep::ChildProcess robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), kDomainSplit, robot_flags, config)),
-                     {}, robot_out.file("out"), robot_out.file("err"));
-  TempDir control_out("trep_control");
-  std::vector<std::string> control_flags = flags;
-  control_flags.insert(control_flags.end(), {"--host", "control"});
-  const ProgramResult control = run_program(
-      TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), kDomainSplit, control_flags, config)), {},
-      std::chrono::seconds(180));
-  const std::optional<int> robot_status = robot.wait_for(std::chrono::seconds(30));
-  ASSERT_EQ(control.status, 0) << control.err;
-  ASSERT_TRUE(robot_status.has_value());
-  EXPECT_EQ(*robot_status, 0) << read_file(robot_out.file("err"));
+  const SplitRun split = run_split(hosts, config, kDomainSplit, flags);
+  ASSERT_EQ(split.control.status, 0) << split.control.err;
+  ASSERT_TRUE(split.robot_status.has_value());
+  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
   const long packets = hosts.robot_rx_packets();
   const ScenarioRun single = run_scenario(kDomainSplit, flags);
   ASSERT_EQ(single.result.status, 0) << single.result.err;
-  EXPECT_EQ(read_file(control_out.file("metrics.json")), single.metrics_text);
-  EXPECT_EQ(read_file(robot_out.file("metrics.json")), single.metrics_text) << "the robot's launcher saw the run live too";
+  EXPECT_EQ(split.control_metrics, single.metrics_text);
+  EXPECT_EQ(split.robot_metrics, single.metrics_text) << "the robot's launcher saw the run live too";
   // 4000 commands (and their acknowledgements) reached the plant over the veth link.
   EXPECT_GT(packets, 4000);
-  EXPECT_NE(control.err.find("starting the discovery server"), std::string::npos) << control.err;
+  EXPECT_NE(split.control.err.find("starting the discovery server"), std::string::npos) << split.control.err;
+}
+
+// Real time across the link: the run completes on the wall clock and its late periods (the
+// commands that missed their period) are in metrics.json. (No delay is added: this kernel has no
+// netem qdisc.)
+TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(3);
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, hosts);
+  const SplitRun run = run_split(hosts, config, kDomainDelay, {"--law", "pivs", "--no-plots", "--clock", "realtime"});
+  ASSERT_EQ(run.control.status, 0) << run.control.err;
+  ASSERT_TRUE(run.robot_status.has_value());
+  EXPECT_EQ(*run.robot_status, 0) << run.robot_err;
+  EXPECT_NE(run.control_metrics.find("\"late_periods\""), std::string::npos) << run.control_metrics;
+  EXPECT_NE(run.control.err.find("real-time"), std::string::npos);
 }
 
 // The control host's processes die mid-run (kill -9, no final status): within the participants'
