@@ -44,7 +44,12 @@ ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& arg
       }
     };
     redirect(stdout_file, STDOUT_FILENO);
-    redirect(stderr_file, STDERR_FILENO);
+    // One file for both: one descriptor, so the two streams append to it instead of overwriting each other.
+    if (!stderr_file.empty() && stderr_file == stdout_file) {
+      dup2(STDOUT_FILENO, STDERR_FILENO);
+    } else {
+      redirect(stderr_file, STDERR_FILENO);
+    }
     execv(args[0], args.data());
     std::fprintf(stderr, "%s: exec %s failed: %s\n", name_.c_str(), args[0], std::strerror(errno));
     _exit(127);

@@ -39,6 +39,8 @@ const char* law_name(Law law) {
   return "unknown";
 }
 
+bool uses_friction_model(Law law) { return law == Law::PivsSr; }
+
 void pivs_torque(const model::ModelParams& params, const PivsGains& gains, const model::RobotState& state,
                  double base_ddx_m_s2, const TaskReference& ref, TorqueCommand& command, LawDiagnostics& diag) {
   // PIVS is pivs_sr with its extra terms off: one code path, so the two cannot drift apart.

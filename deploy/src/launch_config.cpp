@@ -1,5 +1,5 @@
+#include <algorithm>
 #include <filesystem>
-
 #include <stdexcept>
 
 #include "trep/components/command_line.hpp"
@@ -15,6 +15,63 @@ namespace trep::deploy {
 namespace {
 std::string resolve(const std::string& path, const std::string& root) {
   return std::filesystem::path(path).is_absolute() ? path : (std::filesystem::path(root) / path).string();
+}
+
+// A sweep's list: non-empty, each entry read by `read`, none twice (a variant run twice says nothing new).
+template <class T, class Read>
+std::vector<T> distinct_list(const config::Node& list, Read read) {
+  if (!list.is_sequence() || list.size() == 0) list.fail("expected a non-empty list");
+  std::vector<T> values;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const T value = read(list.at(i));
+    if (std::find(values.begin(), values.end(), value) != values.end()) list.at(i).fail("listed twice");
+    values.push_back(value);
+  }
+  return values;
+}
+
+SweepSpec load_sweep(const config::Node& s, const LaunchConfig& c, const std::string& root) {
+  s.expect_only({"law", "radius_m", "friction_scale", "friction"});
+  SweepSpec sweep;
+  sweep.laws = distinct_list<std::string>(s["law"], [](const config::Node& n) {
+    const std::string law = n.as_string();
+    try {
+      controller::parse_law(law);
+    } catch (const std::invalid_argument& e) {
+      n.fail(e.what());
+    }
+    return law;
+  });
+  if (s.has("radius_m")) {
+    if (!c.plan_file.empty()) s["radius_m"].fail("varies the circle, but trajectory.plan replaces it");
+    const model::TrepModel model = model::load_model(c.model_file);
+    sweep.radii_m = distinct_list<double>(s["radius_m"], [&](const config::Node& n) {
+      const double radius = n.as_in(kMinRadiusM, kMaxRadiusM);
+      try {
+        trajectory::checked_circle(model, radius);
+      } catch (const std::invalid_argument& e) {
+        n.fail(e.what());
+      }
+      return radius;
+    });
+  }
+  const bool any_law_uses_friction = std::any_of(sweep.laws.begin(), sweep.laws.end(), [](const std::string& law) {
+    return controller::uses_friction_model(controller::parse_law(law));
+  });
+  if (s.has("friction")) {
+    sweep.friction = s["friction"].as_string();
+    if (sweep.friction == "identified")
+      s["friction"].fail("a sweep has no run to identify it from: name a friction model file (e.g. one trep-log friction wrote)");
+    if (!any_law_uses_friction) s["friction"].fail("no law of sweep.law feeds forward a friction model (pivs_sr does)");
+    sweep.friction = resolve(sweep.friction, root);
+    if (!std::filesystem::is_regular_file(sweep.friction)) s["friction"].fail("no such file: " + sweep.friction);
+  }
+  if (s.has("friction_scale")) {
+    if (sweep.friction.empty()) s["friction_scale"].fail("scales sweep.friction, which is not given");
+    sweep.friction_scales =
+        distinct_list<double>(s["friction_scale"], [](const config::Node& n) { return n.as_positive_up_to(10.0); });
+  }
+  return sweep;
 }
 }  // namespace
 
@@ -39,7 +96,7 @@ std::string plant_keys() {
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
   doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "output_dir", "start_timeout_s", "run_timeout_s",
-                   "trajectory", "runs", "logger", "plots", "plot_runs", "friction_identification"});
+                   "trajectory", "runs", "sweep", "logger", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
@@ -106,6 +163,15 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     f.expect_only({"from_run"});
     c.identify_friction_from = f["from_run"].as_string();
     if (!c.logger) f.fail("needs the logger (logger.enabled: true)");
+  }
+  if (doc.has("sweep")) {
+    const config::Node s = doc["sweep"];
+    if (doc.has("runs")) s.fail("takes the place of runs: give one of them");
+    if (c.clock != "lockstep") s.fail("variants run lockstep (deterministic, and parallel real-time runs would share the cores their deadlines need)");
+    if (doc.has("friction_identification")) s.fail("has no runs to identify friction from (friction_identification)");
+    if (doc.has("plot_runs")) s.fail("draws no Fig. 6 panels (plot_runs): trep-log plot draws a variant's log");
+    c.sweep = load_sweep(s, c, root);
+    return c;
   }
   const config::Node runs = doc["runs"];
   if (!runs.is_sequence() || runs.size() == 0) runs.fail("expected a non-empty list of runs");

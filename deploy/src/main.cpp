@@ -1,6 +1,8 @@
 // trep_launch: starts the whole graph from one deploy config (see launcher.hpp).
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
 #include <filesystem>
 
 #include "trep/components/app.hpp"
@@ -9,14 +11,17 @@
 #include "trep/controller/pivs.hpp"
 #include "trep/deploy/launcher.hpp"
 #include "trep/experiment/runner.hpp"
+#include "trep/experiment/sweep.hpp"
 #include "trep/trajectory/trajectory.hpp"
 
 int main(int argc, char** argv) {
   trep::Shutdown::install();
-  CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
+  CLI::App app{"TREP-R launcher: runs the process graph for every run (or every variant of the sweep) of a deploy "
+               "config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
   std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file;
   int domain = -1, rt_priority = -1;
+  unsigned jobs = trep::experiment::available_cores();
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
   app.add_option("--bin-dir", bin_dir, "build tree holding the process executables (default: this program's)");
@@ -38,6 +43,10 @@ int main(int argc, char** argv) {
                  "graph id: the DDS partition trep.<graph> of every process, so launches sharing a domain never see "
                  "each other (overrides graph and $TREP_GRAPH; default: launch-<pid>)")
       ->check([](const std::string& g) { return trep::dds::graph_id_problem(g); });
+  app.add_option("--jobs", jobs,
+                 "a sweep's variants run at once, each in a graph of its own (default: the cores available, here " +
+                     std::to_string(jobs) + "; 1: one after the other)")
+      ->check(trep::integer_in(1, 256));
   bool no_logger = false, no_plots = false;
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
@@ -54,6 +63,18 @@ int main(int argc, char** argv) {
     if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().parent_path().string();
     config.bin_dir = bin_dir;
     if (!output_dir.empty()) config.output_dir = std::filesystem::absolute(output_dir).string();
+    if (app.count("--jobs") && !config.sweep)
+      throw std::invalid_argument("--jobs: only a sweep's variants run in parallel, and " + config_file + " has no sweep");
+    if (config.sweep) {
+      // The progress line stands in for each run's info lines (the processes' own go to the variant's folder).
+      if (log_level.empty() && std::getenv("TREP_LOG_LEVEL") == nullptr) spdlog::set_level(spdlog::level::warn);
+      // A sweep's lists say what its variants are; a flag that overrode them would make it another sweep.
+      if (!law.empty()) throw std::invalid_argument("--law: the sweep's variants take their laws from sweep.law");
+      if (radius > 0 && !config.sweep->radii_m.empty())
+        throw std::invalid_argument("--radius: the sweep's variants take their radii from sweep.radius_m");
+      if (!clock.empty() && clock != "lockstep")
+        throw std::invalid_argument("--clock: a sweep's variants run lockstep, got '" + clock + "'");
+    }
     if (!law.empty()) {
       trep::controller::parse_law(law);
       trep::deploy::RunSpec run;
@@ -113,6 +134,6 @@ int main(int argc, char** argv) {
       config.graph = trep::dds::graph_from_env();
     }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
-    return trep::experiment::run_experiment(config);
+    return config.sweep ? trep::experiment::run_sweep(config, jobs) : trep::experiment::run_experiment(config);
   });
 }

@@ -141,9 +141,11 @@ class Graph {
  public:
   explicit Graph(const lifecycle::GraphStatus& lifecycle) : lifecycle_(lifecycle) {}
 
-  void start(const ProcessRow& row, const ChildProcess::Env& env) {
+  // `log_dir`: the process's stdout and stderr go to <log_dir>/<name>.log ("" the launcher's own).
+  void start(const ProcessRow& row, const ChildProcess::Env& env, const std::string& log_dir) {
     spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
-    children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env));
+    const std::string log = log_dir.empty() ? "" : (std::filesystem::path(log_dir) / (row.name + ".log")).string();
+    children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env, log, log));
     rows_.push_back(row);
   }
   // Throws naming the first process that ended, with its last lifecycle status, unless it may
@@ -340,7 +342,7 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.
   Graph graph(monitor.lifecycle());
   for (const ProcessRow& row : table)
-    if (!row.starts_the_run) graph.start(row, env);
+    if (!row.starts_the_run) graph.start(row, env, config.process_log_dir);
   supervise(
       config.start_timeout_s,
       [&] {
@@ -353,7 +355,7 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
         return monitor.graph_matched() && graph.not_ready().empty();
       });
   for (const ProcessRow& row : table)
-    if (row.starts_the_run) graph.start(row, env);
+    if (row.starts_the_run) graph.start(row, env, config.process_log_dir);
   const auto t0 = Clock::now();
   supervise(config.run_timeout_s, [] { return std::string("the run to complete"); },
             [&] { return graph.check(run.allow_safe_stop); });

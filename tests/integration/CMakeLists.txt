@@ -77,3 +77,6 @@ add_dependencies(test_lifecycle ${graph_programs} trep-topic)
 # trep-log play against a real reader.
 trep_add_test(test_play SOURCES test_play.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
 add_dependencies(test_play ${graph_programs} trep-log)
+# A sweep's variants side by side through the launcher (domains 170-173).
+trep_add_test(test_sweep SOURCES test_sweep.cpp LIBS trep_test_support nlohmann_json::nlohmann_json LABEL integration)
+add_dependencies(test_sweep ${graph_programs})

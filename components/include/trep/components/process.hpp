@@ -16,7 +16,7 @@ class ChildProcess {
   using Env = std::vector<std::pair<std::string, std::string>>;
 
   // Starts argv[0] (a path) with the parent's environment plus `env`; throws std::runtime_error.
-  // Empty output files: the parent's stdout/stderr.
+  // Empty output files: the parent's stdout/stderr; the same file for both holds them interleaved.
   ChildProcess(std::string name, const std::vector<std::string>& argv, const Env& env = {},
                const std::string& stdout_file = "", const std::string& stderr_file = "");
   ~ChildProcess();  // stops the child if still running

@@ -23,6 +23,8 @@ enum class Law { Pivs, Pinv, PivsVelocity, PinvVelocity, Scvs, PivsSr };
 // unknown law and all known ones.
 Law parse_law(const std::string& name);
 const char* law_name(Law law);
+// The laws whose command feeds forward a friction model (trep_controller --friction): pivs_sr.
+bool uses_friction_model(Law law);
 
 using model::TaskReference;
 

@@ -27,6 +27,15 @@ struct HwConfig {
   std::string robot, bind;            // without the emulator: endpoints ("" the device file's)
 };
 
+// A sweep (`sweep:` in place of `runs:`): every combination of its lists is one variant, a run in a
+// graph of its own; the experiment runs them side by side (trep/experiment/sweep.hpp).
+struct SweepSpec {
+  std::vector<std::string> laws;
+  std::vector<double> radii_m;          // empty: the config's circle (trajectory.radius_m or the model's)
+  std::vector<double> friction_scales;  // empty: 1; varies only the laws that feed forward a friction model
+  std::string friction;                 // that friction model's YAML file; "" none (pivs_sr's DLS fallback)
+};
+
 struct LaunchConfig {
   std::string model_file;
   std::string qos_file;
@@ -41,13 +50,15 @@ struct LaunchConfig {
   double run_timeout_s = 600;
   std::optional<double> radius_m;
   std::string plan_file;
-  std::vector<RunSpec> runs;
+  std::vector<RunSpec> runs;          // empty when `sweep` holds the runs
+  std::optional<SweepSpec> sweep;
   bool logger = true;       // record each run to <output_dir>/<law>.mcap and take the metrics from it
   std::string logger_config;
   bool plots = true;        // the Fig. 6 panels from the logs
   std::vector<std::string> plot_runs;  // which runs the panels overlay (empty: all)
   std::string identify_friction_from;  // run whose log gives <output_dir>/friction.yaml (needs the logger)
   std::string bin_dir;      // where the process executables live (build tree)
+  std::string process_log_dir;  // each process's stdout and stderr into <dir>/<process>.log; "" the launcher's own
 };
 
 // The plant processes a deploy can choose (`plant:`): the same topics, swapped at deploy time.

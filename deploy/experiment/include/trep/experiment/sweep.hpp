@@ -1,0 +1,39 @@
+#pragma once
+// Many runs at once: the variants of a sweep (the deploy config's `sweep:`, every combination of its
+// lists), each one run through a graph of its own (graph id <graph>-v<k>, so the DDS partition
+// trep.<graph>-v<k>, all on the config's domain), up to `jobs` at a time. They run lockstep, so each
+// variant's metrics are bit-identical to those of the same run alone.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "trep/deploy/launcher.hpp"
+
+namespace trep::experiment {
+
+struct SweepVariant {
+  std::string name;                      // v<k>: its graph id's suffix and its output sub-folder
+  std::string law;
+  std::optional<double> radius_m;        // the swept radius; none: the config's circle
+  std::optional<double> friction_scale;  // set for the laws that feed forward sweep.friction
+};
+
+// The variants in order: law outermost, then radius, then friction scale. The friction scale varies
+// only the laws that use the friction model; the others run once per radius.
+std::vector<SweepVariant> sweep_variants(const deploy::SweepSpec& sweep);
+
+// The config of one variant: `config` with its graph id, its output sub-folder (the processes'
+// output as <process>.log there too), its radius and its one run. Throws std::invalid_argument
+// (naming `graph`) when the variant's graph id is not a valid one.
+deploy::LaunchConfig variant_config(const deploy::LaunchConfig& config, const SweepVariant& variant);
+
+// The cores this process may run on (its CPU affinity), at least 1: the default of --jobs.
+unsigned available_cores();
+
+// Runs every variant of config.sweep, `jobs` at a time (one at a time on the hardware path), with one
+// progress line, then a summary table; writes sweep.json and metrics.json (by variant) to
+// config.output_dir, and each variant's log and metrics.json to its sub-folder. A failing variant
+// does not stop the others. Returns 0, 1 if a variant failed, 130 on Ctrl-C (every graph stopped).
+int run_sweep(const deploy::LaunchConfig& config, unsigned jobs);
+
+}  // namespace trep::experiment
