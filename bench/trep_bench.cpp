@@ -8,6 +8,7 @@
 //   - the MCAP writer and the recorder under a flood (their benches, as child processes)
 //   - 1 kHz real time of the sim plant beside cyclictest, quiet and with one core under stress-ng;
 //     the hardware bridge's real time through trep_bridge_bench
+//   - a sweep's throughput: four scenario runs through trep_launch one at a time and two at a time
 #include <sched.h>
 #include <sys/utsname.h>
 #include <trepPubSubTypes.h>
@@ -90,8 +91,12 @@ struct BenchOptions {
   }
 };
 
-// How many domains the bench uses from --domain on (ping-pong, lockstep, flood, real time, bridge).
-constexpr int kDomainsUsed = 5;
+// How many domains the bench uses from --domain on (ping-pong, lockstep, flood, real time, bridge,
+// and the sweep's two jobs).
+constexpr int kDomainsUsed = 7;
+// The sweep throughput: this many jobs against one, the target on 2 cores (issue 12, part 4).
+constexpr int kSweepJobs = 2;
+constexpr double kSweepSpeedupTarget = 1.6;
 
 double micros(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
 
@@ -723,6 +728,35 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
   return run;
 }
 
+// The sweep: the same variants one at a time and kSweepJobs at a time
+
+struct SweepRun {
+  double wall_s = 0;
+  json metrics;  // by variant (the sweep's metrics.json)
+};
+
+// One sweep of the scenario (pivs and pinv at two radii, with the logger, as deploy/scenario.yaml
+// runs them) through trep_launch; its wall time as a user waits for it.
+SweepRun run_sweep_once(const fs::path& build_dir, const trep::dds::DdsOptions& dds, int jobs) {
+  trep::TempDir tmp("trep_bench_sweep");
+  std::ofstream(tmp.file("sweep.yaml")) << "sweep:\n  law: [pivs, pinv]\n  radius_m: [0.065, 0.07]\n";
+  const std::vector<std::string> argv = {(build_dir / "deploy/trep_launch").string(), "--config", tmp.file("sweep.yaml"),
+                                         "--bin-dir", build_dir.string(), "--domain", std::to_string(dds.domain_id),
+                                         "--graph", unique_graph("sweep"), "--qos", dds.qos_file, "--out", tmp.file("out"),
+                                         "--jobs", std::to_string(jobs)};
+  const auto t0 = Clock::now();
+  trep::ChildProcess launch("trep_launch", argv, {}, tmp.file("launch.out"), tmp.file("launch.err"));
+  const int status = wait_child(launch, 1200s);
+  SweepRun run;
+  run.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (status != 0)
+    throw std::runtime_error("trep_launch --jobs " + std::to_string(jobs) + " failed (" + trep::ChildProcess::describe(status) +
+                             "): " + tail_lines(read_text(tmp.file("launch.err")), 4));
+  run.metrics = read_json(tmp.file("out/metrics.json"));
+  if (run.metrics.size() != 4) throw std::runtime_error("the sweep's metrics.json has " + std::to_string(run.metrics.size()) + " of 4 variants");
+  return run;
+}
+
 // The recorder and its MCAP writer, through their own benches
 
 double run_mcap_once(const fs::path& build_dir, bool quick) {
@@ -1294,6 +1328,35 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     }
   }
 
+  if (options.wants("sweep")) {
+    measured(figures, {"sweep_speedup"}, Target::at_least(kSweepSpeedupTarget, "issue 12, part 4"), [&] {
+      // --quick: one repetition (each is two sweeps of four scenario runs).
+      const int sweep_reps = options.quick ? 1 : reps;
+      std::vector<double> sequential_s, parallel_s, ratio;
+      for (int r = 0; r < sweep_reps; ++r) {
+        progress("sweep of 4 variants, --jobs 1 then --jobs " + std::to_string(kSweepJobs) + ", repetition " +
+                 std::to_string(r + 1) + " of " + std::to_string(sweep_reps));
+        const SweepRun sequential = run_sweep_once(build_dir, domain(5), 1);
+        const SweepRun parallel = run_sweep_once(build_dir, domain(5), kSweepJobs);
+        // Lockstep: running side by side must not change a bit of any variant.
+        if (sequential.metrics != parallel.metrics)
+          throw std::runtime_error("the parallel sweep's metrics differ from the sequential sweep's");
+        sequential_s.push_back(sequential.wall_s);
+        parallel_s.push_back(parallel.wall_s);
+        ratio.push_back(sequential.wall_s / parallel.wall_s);
+      }
+      const std::string what = "trep_launch with a sweep of pivs and pinv at radii 0.065 and 0.07 m (4 lockstep scenario runs, "
+                               "logger on), wall time from start to exit";
+      figures["sweep_speedup"]["sequential_s"] =
+          scalar_figure(spread_of(sequential_s), "s", true, Target::none(), what + ", --jobs 1");
+      figures["sweep_speedup"]["parallel_s"] = scalar_figure(spread_of(parallel_s), "s", true, Target::none(),
+                                                             what + ", --jobs " + std::to_string(kSweepJobs));
+      figures["sweep_speedup"]["ratio"] = scalar_figure(
+          spread_of(ratio), "", true, Target::at_least(kSweepSpeedupTarget, "issue 12, part 4, on 2 cores"),
+          "sequential_s / parallel_s of the same repetition (the variants' metrics bit-identical in both)");
+    });
+  }
+
   if (options.wants("bridge")) {
     measured(figures, {"bridge_rt"}, Target::none(), [&] {
       progress("real time of the hardware bridge (trep_bridge_bench), " + number_text(options.rt_seconds) + " s per scheduling");
@@ -1379,12 +1442,13 @@ int main(int argc, char** argv) {
   CLI::App app{
       "TREP-R benchmark (issue 12): the lockstep budget (listener-to-listener DDS ping-pong, plant step, law) "
       "against the lockstep scenario, the recorder and its MCAP writer, and 1 kHz real time beside cyclictest, "
-      "quiet and with one core under stress-ng. Prints every figure with its target; --json writes them. "
+      "quiet and with one core under stress-ng, and a sweep's throughput with --jobs 2. Prints every figure with its "
+      "target; --json writes them. "
       "Exit 0 once the figures are written, whatever they are (--strict: 1 if a target was missed); 2 on an error."};
   trep::CommonOptions common;
   common.domain_id = 150;
   trep::add_common_options(app, common);
-  app.get_option("--domain")->description("first of the 5 private DDS domains the bench uses (default 150: 150-154)");
+  app.get_option("--domain")->description("first of the 7 private DDS domains the bench uses (default 150: 150-156)");
   // Every run of the bench has a graph id of its own; the roles get theirs from it.
   app.get_option("--graph")->group("");
   app.get_option("--model")->description(
@@ -1409,8 +1473,8 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--only", options.only,
-                 "run only these parts: plant, law, pingpong, lockstep, mcap, recorder, realtime, bridge (comma-separated)")
-      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "mcap", "recorder", "realtime", "bridge"}))
+                 "run only these parts: plant, law, pingpong, lockstep, mcap, recorder, realtime, bridge, sweep (comma-separated)")
+      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "mcap", "recorder", "realtime", "bridge", "sweep"}))
       ->delimiter(',');
   std::string role, reliability = "reliable";
   int command_readers = 1;

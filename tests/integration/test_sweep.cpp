@@ -237,5 +237,13 @@ TEST(SweepGraph, BadSweepConfigsEndWithOneLineNamingTheKey) {
     EXPECT_EQ(lines(r.err), 1) << body << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << body << r.err;
   }
+  // A domain per job: two jobs from the last domain would need one past it.
+  TempDir out;
+  const ProgramResult r = run_program({binary("deploy/trep_launch"), "--config", write_config(dir, kTwoLawsTwoRadii), "--bin-dir",
+                                       binary(""), "--out", out.path(), "--domain", "232", "--jobs", "2"},
+                                      {}, std::chrono::seconds(20));
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--jobs: 2 variants at a time use the domains 232..233, beyond 232"), std::string::npos) << r.err;
   EXPECT_TRUE(processes_on_domain(kDomainBadConfig).empty());
 }

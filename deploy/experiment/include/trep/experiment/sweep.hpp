@@ -1,8 +1,8 @@
 #pragma once
 // Many runs at once: the variants of a sweep (the deploy config's `sweep:`, every combination of its
 // lists), each one run through a graph of its own (graph id <graph>-v<k>, so the DDS partition
-// trep.<graph>-v<k>, all on the config's domain), up to `jobs` at a time. They run lockstep, so each
-// variant's metrics are bit-identical to those of the same run alone.
+// trep.<graph>-v<k>), up to `jobs` at a time, job j on domain domain_id + j. They run lockstep, so
+// each variant's metrics are bit-identical to those of the same run alone.
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,7 +30,8 @@ deploy::LaunchConfig variant_config(const deploy::LaunchConfig& config, const Sw
 // The cores this process may run on (its CPU affinity), at least 1: the default of --jobs.
 unsigned available_cores();
 
-// Runs every variant of config.sweep, `jobs` at a time (one at a time on the hardware path), with one
+// Runs every variant of config.sweep, `jobs` at a time (one at a time on the hardware path; throws
+// std::invalid_argument naming --jobs if the jobs' domains would pass 232), with one
 // progress line, then a summary table; writes sweep.json and metrics.json (by variant) to
 // config.output_dir, and each variant's log and metrics.json to its sub-folder. A failing variant
 // does not stop the others. Returns 0, 1 if a variant failed, 130 on Ctrl-C (every graph stopped).
