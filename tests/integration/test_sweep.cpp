@@ -6,6 +6,7 @@
 #include <signal.h>
 
 #include <nlohmann/json.hpp>
+#include <algorithm>
 #include <set>
 #include <thread>
 
@@ -20,8 +21,9 @@ namespace {
 constexpr int kDomainDeterminism = 170;
 constexpr int kDomainFailure = 172;
 constexpr int kDomainInterrupt = 174;
-// Nothing starts there unless a bad config is wrongly accepted.
+// Nothing starts there unless a bad config is wrongly accepted (its graph then says so).
 constexpr int kDomainBadConfig = 170;
+constexpr const char* kGraphBadConfig = "badsweep";
 
 // The shared memory of a sweep's two domains, cleaned when the test ends.
 struct SweepShmGuard {
@@ -197,7 +199,6 @@ TEST(SweepGraph, CtrlCStopsEveryRunningVariant) {
 
 // Every bad sweep: exit 2 and one line naming the key (or flag), before any DDS starts.
 TEST(SweepGraph, BadSweepConfigsEndWithOneLineNamingTheKey) {
-  const DomainShmGuard shm_guard{kDomainBadConfig};
   TempDir dir;
   write_file(dir.file("friction.yaml"), "viscous_n_m_s_rad: [0.1, 0.05, 0.01]\n");
   write_file(dir.file("plan.yaml"), "name: hold\nsegments:\n  - hold: {duration_s: 1}\n");
@@ -231,8 +232,9 @@ TEST(SweepGraph, BadSweepConfigsEndWithOneLineNamingTheKey) {
   };
   for (const auto& [body, flags, needle] : cases) {
     TempDir out;
-    const ProgramResult r =
-        run_program(launcher_argv(out.path(), kDomainBadConfig, flags, write_config(dir, body)), {}, std::chrono::seconds(20));
+    std::vector<std::string> argv = launcher_argv(out.path(), kDomainBadConfig, flags, write_config(dir, body));
+    if (std::find(flags.begin(), flags.end(), "--graph") == flags.end()) argv.insert(argv.end(), {"--graph", kGraphBadConfig});
+    const ProgramResult r = run_program(argv, {}, std::chrono::seconds(20));
     EXPECT_EQ(r.status, 2) << body << r.err;
     EXPECT_EQ(lines(r.err), 1) << body << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << body << r.err;
@@ -240,10 +242,13 @@ TEST(SweepGraph, BadSweepConfigsEndWithOneLineNamingTheKey) {
   // A domain per job: two jobs from the last domain would need one past it.
   TempDir out;
   const ProgramResult r = run_program({binary("deploy/trep_launch"), "--config", write_config(dir, kTwoLawsTwoRadii), "--bin-dir",
-                                       binary(""), "--out", out.path(), "--domain", "232", "--jobs", "2"},
+                                       binary(""), "--out", out.path(), "--domain", "232", "--jobs", "2", "--graph",
+                                       kGraphBadConfig},
                                       {}, std::chrono::seconds(20));
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("--jobs: 2 variants at a time use the domains 232..233, beyond 232"), std::string::npos) << r.err;
-  EXPECT_TRUE(processes_on_domain(kDomainBadConfig).empty());
+  // The domain may be another test's meanwhile: what would have started is the bad configs' graph.
+  for (int k = 0; k < 4; ++k)
+    EXPECT_TRUE(processes_of_graph(std::string(kGraphBadConfig) + "-v" + std::to_string(k)).empty()) << "a bad sweep started";
 }
