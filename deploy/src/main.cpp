@@ -47,6 +47,12 @@ int main(int argc, char** argv) {
                  "a sweep's variants run at once, each in a graph of its own (default: the cores available, here " +
                      std::to_string(jobs) + "; 1: one after the other)")
       ->check(trep::integer_in(1, 256));
+  long sweep_variant = -1;
+  int sweep_domain = -1;
+  app.add_option("--sweep-variant", sweep_variant, "internal: run only this variant of the sweep (a sweep's own launcher)")
+      ->check(trep::integer_in(0, 1000000))
+      ->group("");
+  app.add_option("--sweep-domain", sweep_domain, "internal: that variant's domain")->check(trep::integer_in(0, 232))->group("");
   bool no_logger = false, no_plots = false;
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
@@ -65,9 +71,11 @@ int main(int argc, char** argv) {
     if (!output_dir.empty()) config.output_dir = std::filesystem::absolute(output_dir).string();
     if (app.count("--jobs") && !config.sweep)
       throw std::invalid_argument("--jobs: only a sweep's variants run in parallel, and " + config_file + " has no sweep");
-    if (config.sweep) {
-      // The progress line stands in for each run's info lines (the processes' own go to the variant's folder).
+    if (config.sweep && sweep_variant < 0) {
+      // The progress line stands in for each run's info lines (the variants' own go to their folders).
       if (log_level.empty() && std::getenv("TREP_LOG_LEVEL") == nullptr) spdlog::set_level(spdlog::level::warn);
+    }
+    if (config.sweep) {
       // A sweep's lists say what its variants are; a flag that overrode them would make it another sweep.
       if (!law.empty()) throw std::invalid_argument("--law: the sweep's variants take their laws from sweep.law");
       if (radius > 0 && !config.sweep->radii_m.empty())
@@ -134,6 +142,13 @@ int main(int argc, char** argv) {
       config.graph = trep::dds::graph_from_env();
     }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
-    return config.sweep ? trep::experiment::run_sweep(config, jobs) : trep::experiment::run_experiment(config);
+    if (sweep_variant >= 0)
+      return trep::experiment::run_sweep_variant(config, static_cast<std::size_t>(sweep_variant),
+                                                 sweep_domain >= 0 ? sweep_domain : config.domain_id);
+    if (!config.sweep) return trep::experiment::run_experiment(config);
+    // Each variant's launcher: this launch's own flags (so the same config), plus which variant.
+    std::vector<std::string> launcher_argv = {std::filesystem::canonical("/proc/self/exe").string()};
+    launcher_argv.insert(launcher_argv.end(), argv + 1, argv + argc);
+    return trep::experiment::run_sweep(config, jobs, launcher_argv);
   });
 }

@@ -152,7 +152,7 @@ TEST(SweepGraph, AFailingVariantIsNamedAndTheOthersFinish) {
   ASSERT_TRUE(status.has_value()) << "the sweep did not end";
   const std::string err = read_file(out.file("stderr"));
   EXPECT_EQ(*status, 1) << err;
-  EXPECT_NE(err.find("sweep: variant v1 (law pivs, radius_m 0.07) failed: process 'controller' ended "
+  EXPECT_NE(err.find("sweep: variant v1 (law pivs, radius_m 0.07) failed: run 'pivs': process 'controller' ended "
                      "unexpectedly (killed by signal 9"),
             std::string::npos)
       << err;

@@ -20,6 +20,18 @@
 namespace trep::experiment {
 namespace {
 
+// The friction model file a run's controller loads ("" for none), scaled into the output folder.
+std::string friction_file_for(const deploy::RunSpec& run, const std::string& identified_file, const std::string& output_dir) {
+  if (run.friction.empty()) return "";
+  const std::string source = run.friction == "identified" ? identified_file : run.friction;
+  if (run.friction_scale == 1.0) return source;
+  const controller::FrictionModel base = controller::load_friction_model(source);
+  const std::string scaled = (std::filesystem::path(output_dir) / ("friction_" + run.name + ".yaml")).string();
+  std::ofstream(scaled) << controller::friction_model_yaml(base.viscous_n_m_s_rad * run.friction_scale,
+                                                          fmt::format("{} scaled by {}", source, run.friction_scale));
+  return scaled;
+}
+
 void print_summary(const std::string& law, const RunMetrics& m) {
   std::printf(
       "%-14s max|x_b| %.3f mm | hold RMS x_b %.4f mm (max %.4f mm) | max tip error %.3f mm | final %.4f mm | "
@@ -35,37 +47,6 @@ void print_summary(const std::string& law, const RunMetrics& m) {
 
 }  // namespace
 
-std::string friction_file_for(const deploy::RunSpec& run, const std::string& identified_file, const std::string& output_dir) {
-  if (run.friction.empty()) return "";
-  const std::string source = run.friction == "identified" ? identified_file : run.friction;
-  if (run.friction_scale == 1.0) return source;
-  const controller::FrictionModel base = controller::load_friction_model(source);
-  const std::string scaled = (std::filesystem::path(output_dir) / ("friction_" + run.name + ".yaml")).string();
-  std::ofstream(scaled) << controller::friction_model_yaml(base.viscous_n_m_s_rad * run.friction_scale,
-                                                          fmt::format("{} scaled by {}", source, run.friction_scale));
-  return scaled;
-}
-
-MeasuredRun measure_run(const deploy::LaunchConfig& config, const model::TrepModel& model, const deploy::RunSpec& run,
-                        const std::string& friction_file) {
-  const deploy::GraphRun r = deploy::run_graph(config, model, run, friction_file);
-  std::vector<RunSample> samples;
-  for (const ControllerDiagnostics& d : r.diagnostics) samples.push_back(run_sample(d));
-  MeasuredRun measured;
-  const RunMetrics live_metrics = compute_metrics(samples, r.motion_end_s);
-  measured.metrics = live_metrics;
-  if (!r.log_file.empty()) {
-    // metrics.json comes from the log; it must agree with what the launcher saw live.
-    measured.log = load_run(r.log_file);
-    measured.metrics = metrics_of(*measured.log);
-    RunMetrics live = live_metrics;
-    live.late_periods = measured.metrics.late_periods;  // only the log has the plant's states
-    if (metrics_json({{run.name, measured.metrics}}) != metrics_json({{run.name, live}}))
-      throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
-  }
-  return measured;
-}
-
 int run_experiment(const deploy::LaunchConfig& config) {
   const model::TrepModel model = model::load_model(config.model_file);
   std::filesystem::create_directories(config.output_dir);
@@ -79,9 +60,19 @@ int run_experiment(const deploy::LaunchConfig& config) {
                  config.graph, deploy::run_clock(config, run), config.plant);
     try {
       const std::string friction = friction_file_for(run, identified_file, config.output_dir);
-      MeasuredRun measured = measure_run(config, model, run, friction);
-      if (measured.log) {
-        logs.push_back(std::move(*measured.log));
+      const deploy::GraphRun r = deploy::run_graph(config, model, run, friction);
+      std::vector<RunSample> samples;
+      for (const ControllerDiagnostics& d : r.diagnostics) samples.push_back(run_sample(d));
+      const RunMetrics live_metrics = compute_metrics(samples, r.motion_end_s);
+      RunMetrics metrics = live_metrics;
+      if (!r.log_file.empty()) {
+        // metrics.json comes from the log; it must agree with what the launcher saw live.
+        logs.push_back(load_run(r.log_file));
+        metrics = metrics_of(logs.back());
+        RunMetrics live = live_metrics;
+        live.late_periods = metrics.late_periods;  // only the log has the plant's states
+        if (metrics_json({{run.name, metrics}}) != metrics_json({{run.name, live}}))
+          throw std::runtime_error(fmt::format("the metrics of {} differ from the live ones: samples lost", r.log_file));
         const std::optional<BaseEstimate>& e = logs.back().base_estimate;
         if (e && e->valid())
           std::printf("%s: base estimate %.4f Hz, damping ratio %.4f (K_b %.1f N/m, D_b %.3f N s/m; model %.4f Hz)\n",
@@ -90,13 +81,13 @@ int run_experiment(const deploy::LaunchConfig& config) {
                       std::sqrt(model.params.base_stiffness_n_m / model.params.total_mass_kg()) / (2 * M_PI));
         if (run.name == config.identify_friction_from) {
           const FrictionFit fit = identify_friction(logs.back(), model.params);
-          std::ofstream(identified_file) << friction_yaml(fit, logs.back().path);
-          std::printf("friction identified from %s: [%.5f %.5f %.5f] N m s/rad -> %s\n", logs.back().path.c_str(),
+          std::ofstream(identified_file) << friction_yaml(fit, r.log_file);
+          std::printf("friction identified from %s: [%.5f %.5f %.5f] N m s/rad -> %s\n", r.log_file.c_str(),
                       fit.viscous_n_m_s_rad[0], fit.viscous_n_m_s_rad[1], fit.viscous_n_m_s_rad[2],
                       identified_file.c_str());
         }
       }
-      results.emplace_back(run.name, measured.metrics);
+      results.emplace_back(run.name, metrics);
     } catch (const deploy::RunInterrupted&) {
       spdlog::warn("interrupted: the graph was stopped");
       return 130;

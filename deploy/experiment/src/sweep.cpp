@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <sched.h>
+#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -13,14 +14,17 @@
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
 #include "trep/components/dds.hpp"
+#include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/pivs.hpp"
 #include "trep/experiment/runner.hpp"
+#include "trep/model/model.hpp"
 
 namespace trep::experiment {
 namespace {
@@ -29,6 +33,8 @@ using Clock = std::chrono::steady_clock;
 using json = nlohmann::ordered_json;
 
 constexpr int kMaxDomainId = 232;  // as --domain: Fast DDS's port rules
+// A variant's launcher stops its graph within two stop waves of 3 s each after SIGTERM.
+constexpr std::chrono::milliseconds kVariantStopGrace{10000};
 
 enum class Outcome { Waiting, Running, Ok, Failed, Interrupted };
 
@@ -45,7 +51,7 @@ const char* outcome_name(Outcome o) {
 
 struct VariantResult {
   Outcome outcome = Outcome::Waiting;
-  std::optional<RunMetrics> metrics;
+  std::optional<json> metrics;  // its metrics.json's entry, as its launcher wrote it
   std::string error;
   double wall_s = 0;
 };
@@ -128,10 +134,12 @@ void print_table(const std::vector<SweepVariant>& variants, const std::vector<de
     const std::string radius_text = radius ? fmt::format("{:.4f}", *radius) : "plan";
     const std::string scale_text = v.friction_scale ? fmt::format("{:g}", *v.friction_scale) : "-";
     if (r.metrics) {
-      const RunMetrics& m = *r.metrics;
+      const json& m = *r.metrics;
+      auto mm = [&](const char* key) { return m.at(key).get<double>() * 1e3; };
       std::printf("%-7s %-14s %10s %9s %10.3f %12.4f %10.3f %11.4f %12.3e %8.1f  %s\n", v.name.c_str(), v.law.c_str(),
-                  radius_text.c_str(), scale_text.c_str(), m.max_abs_base_x_m * 1e3, m.hold_rms_base_x_m * 1e3,
-                  m.max_tip_error_m * 1e3, m.final_tip_error_m * 1e3, m.min_det_jjt, r.wall_s, outcome_name(r.outcome));
+                  radius_text.c_str(), scale_text.c_str(), mm("max_abs_base_x_m"), mm("hold_rms_base_x_m"),
+                  mm("max_tip_error_m"), mm("final_tip_error_m"), m.at("min_det_jjt").get<double>(), r.wall_s,
+                  outcome_name(r.outcome));
     } else {
       std::printf("%-7s %-14s %10s %9s %10s %12s %10s %11s %12s %8s  %s\n", v.name.c_str(), v.law.c_str(),
                   radius_text.c_str(), scale_text.c_str(), "-", "-", "-", "-", "-",
@@ -144,6 +152,42 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
   if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+// A launcher's one-line error ("trep_launch: error: ...") from its output, without the prefix.
+std::string launcher_error(const std::string& log_file, int status) {
+  std::ifstream in(log_file);
+  const std::string prefix = "trep_launch: error: ";
+  std::string error;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(prefix, 0) == 0) error = line.substr(prefix.size());
+  return error.empty() ? "its launcher ended with " + ChildProcess::describe(status) + " (see " + log_file + ")" : error;
+}
+
+// One variant through a launcher of its own (its process shares nothing with the other variants'):
+// waits for it, and on Ctrl-C stops it, which stops its graph.
+VariantResult run_variant(const std::vector<std::string>& argv, const ChildProcess::Env& env, const deploy::LaunchConfig& c) {
+  VariantResult result;
+  std::filesystem::create_directories(c.output_dir);
+  const std::string log = (std::filesystem::path(c.output_dir) / "launcher.log").string();
+  ChildProcess launcher("launcher", argv, env, log, log);
+  std::optional<int> status;
+  while (!(status = launcher.poll())) {
+    if (Shutdown::wait_for(std::chrono::milliseconds(20))) {
+      launcher.send_signal(SIGTERM);
+      status = launcher.wait_for(kVariantStopGrace);
+      if (!status) status = launcher.stop(std::chrono::milliseconds(0));
+    }
+  }
+  if (*status == 0) {
+    std::ifstream in(std::filesystem::path(c.output_dir) / "metrics.json");
+    result.metrics = json::parse(in).at(c.runs.front().name);
+    result.outcome = Outcome::Ok;
+  } else {
+    result.outcome = Shutdown::requested() ? Outcome::Interrupted : Outcome::Failed;
+    result.error = launcher_error(log, *status);
+  }
+  return result;
 }
 
 }  // namespace
@@ -196,7 +240,17 @@ unsigned available_cores() {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
-int run_sweep(const deploy::LaunchConfig& config, unsigned jobs) {
+int run_sweep_variant(const deploy::LaunchConfig& config, std::size_t k, int domain_id) {
+  if (!config.sweep) throw std::invalid_argument("--sweep-variant: the deploy config has no sweep");
+  const std::vector<SweepVariant> variants = sweep_variants(*config.sweep);
+  if (k >= variants.size())
+    throw std::invalid_argument(fmt::format("--sweep-variant: {} is not a variant (the sweep has {})", k, variants.size()));
+  deploy::LaunchConfig c = variant_config(config, variants[k]);
+  c.domain_id = domain_id;
+  return run_experiment(c);
+}
+
+int run_sweep(const deploy::LaunchConfig& config, unsigned jobs, const std::vector<std::string>& launcher_argv) {
   if (!config.sweep) throw std::invalid_argument("the deploy config has no sweep");
   const std::vector<SweepVariant> variants = sweep_variants(*config.sweep);
   std::vector<deploy::LaunchConfig> configs;
@@ -227,23 +281,17 @@ int run_sweep(const deploy::LaunchConfig& config, unsigned jobs) {
   std::atomic<std::size_t> next{0};
   std::vector<int> domains(variants.size(), -1);
   auto work = [&](int domain) {
-    // The variant's processes are children of this thread (their PR_SET_PDEATHSIG follows it): it
-    // outlives each graph it starts.
     for (std::size_t k = next++; k < variants.size() && !Shutdown::requested(); k = next++) {
       configs[k].domain_id = domains[k] = domain;
       board.started(k);
       const auto t0 = Clock::now();
       VariantResult result;
       try {
-        const deploy::LaunchConfig& c = configs[k];
-        std::filesystem::create_directories(c.output_dir);
-        const deploy::RunSpec& run = c.runs.front();
-        const MeasuredRun measured = measure_run(c, model, run, friction_file_for(run, "", c.output_dir));
-        write_text(std::filesystem::path(c.output_dir) / "metrics.json", metrics_json({{run.name, measured.metrics}}));
-        result.metrics = measured.metrics;
-        result.outcome = Outcome::Ok;
+        std::vector<std::string> argv = launcher_argv;
+        argv.insert(argv.end(), {"--sweep-variant", std::to_string(k), "--sweep-domain", std::to_string(domain)});
+        result = run_variant(argv, {{"TREP_GRAPH", config.graph}}, configs[k]);
       } catch (const std::exception& e) {
-        result.outcome = Shutdown::requested() ? Outcome::Interrupted : Outcome::Failed;
+        result.outcome = Outcome::Failed;
         result.error = e.what();
       }
       result.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -259,7 +307,7 @@ int run_sweep(const deploy::LaunchConfig& config, unsigned jobs) {
 
   print_table(variants, configs, results, model);
   json variants_json = json::array();
-  std::vector<std::pair<std::string, RunMetrics>> by_name;
+  json by_name = json::object();
   std::vector<std::string> failed;
   std::size_t completed = 0;
   for (std::size_t k = 0; k < variants.size(); ++k) {
@@ -276,8 +324,8 @@ int run_sweep(const deploy::LaunchConfig& config, unsigned jobs) {
                   {"wall_s", r.wall_s}};
     if (!r.error.empty()) entry["error"] = r.error;
     if (r.metrics) {
-      entry["metrics"] = json::parse(metrics_json({{v.name, *r.metrics}})).at(v.name);
-      by_name.emplace_back(v.name, *r.metrics);
+      entry["metrics"] = *r.metrics;
+      by_name[v.name] = *r.metrics;
       ++completed;
     }
     if (r.outcome == Outcome::Failed) failed.push_back(v.name);
@@ -300,7 +348,7 @@ int run_sweep(const deploy::LaunchConfig& config, unsigned jobs) {
                            {"variants", variants_json}};
   const std::filesystem::path out(config.output_dir);
   write_text(out / "sweep.json", sweep_json.dump(2) + "\n");
-  write_text(out / "metrics.json", metrics_json(by_name));
+  write_text(out / "metrics.json", by_name.dump(2) + "\n");
   std::printf("sweep: %zu of %zu variants in %.1f s wall, %u at a time; %s and %s\n", completed, variants.size(), wall_s,
               jobs, (out / "sweep.json").c_str(), (out / "metrics.json").c_str());
   std::fflush(stdout);

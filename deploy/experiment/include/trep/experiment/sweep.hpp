@@ -31,10 +31,16 @@ deploy::LaunchConfig variant_config(const deploy::LaunchConfig& config, const Sw
 unsigned available_cores();
 
 // Runs every variant of config.sweep, `jobs` at a time (one at a time on the hardware path; throws
-// std::invalid_argument naming --jobs if the jobs' domains would pass 232), with one
-// progress line, then a summary table; writes sweep.json and metrics.json (by variant) to
-// config.output_dir, and each variant's log and metrics.json to its sub-folder. A failing variant
-// does not stop the others. Returns 0, 1 if a variant failed, 130 on Ctrl-C (every graph stopped).
-int run_sweep(const deploy::LaunchConfig& config, unsigned jobs);
+// std::invalid_argument naming --jobs if the jobs' domains would pass 232), each through a launcher
+// process of its own: `launcher_argv` (this launch's command line) with --sweep-variant K
+// --sweep-domain D, its output in the variant's launcher.log. One progress line, then a summary
+// table; writes sweep.json and metrics.json (by variant) to config.output_dir, each variant's log
+// and metrics.json to its sub-folder. A failing variant does not stop the others. Returns 0, 1 if
+// a variant failed, 130 on Ctrl-C (every variant's launcher stopped, and so its graph).
+int run_sweep(const deploy::LaunchConfig& config, unsigned jobs, const std::vector<std::string>& launcher_argv);
+
+// One variant of config.sweep (the k-th of sweep_variants) as a plain run on `domain_id`: what a
+// variant's launcher runs. Throws std::invalid_argument if there is no such variant.
+int run_sweep_variant(const deploy::LaunchConfig& config, std::size_t k, int domain_id);
 
 }  // namespace trep::experiment
