@@ -164,6 +164,25 @@ std::string launcher_error(const std::string& log_file, int status) {
   return error.empty() ? "its launcher ended with " + ChildProcess::describe(status) + " (see " + log_file + ")" : error;
 }
 
+// The CPUs this process may run on, in order.
+std::vector<int> allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cpus;
+  if (sched_getaffinity(0, sizeof set, &set) == 0)
+    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+      if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  return cpus;
+}
+
+// Pins the calling thread, and so every process it starts from now on, to `cpu`.
+void pin_this_thread(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  if (sched_setaffinity(0, sizeof set, &set) != 0) spdlog::warn("cannot pin a sweep job to CPU {}", cpu);
+}
+
 // One variant through a launcher of its own (its process shares nothing with the other variants'):
 // waits for it, and on Ctrl-C stops it, which stops its graph.
 VariantResult run_variant(const std::vector<std::string>& argv, const ChildProcess::Env& env, const deploy::LaunchConfig& c) {
@@ -280,7 +299,11 @@ int run_sweep(const deploy::LaunchConfig& config, unsigned jobs, const std::vect
   SweepBoard board(variants.size());
   std::atomic<std::size_t> next{0};
   std::vector<int> domains(variants.size(), -1);
-  auto work = [&](int domain) {
+  // A job's graph on a core of its own: a lockstep run is one chain of wake-ups that is as fast on
+  // one core as on two, and graphs that share cores wait for each other's time slices.
+  const std::vector<int> cpus = allowed_cpus();
+  auto work = [&](int domain, unsigned job) {
+    if (jobs > 1 && !cpus.empty()) pin_this_thread(cpus[job % cpus.size()]);
     for (std::size_t k = next++; k < variants.size() && !Shutdown::requested(); k = next++) {
       configs[k].domain_id = domains[k] = domain;
       board.started(k);
@@ -300,7 +323,7 @@ int run_sweep(const deploy::LaunchConfig& config, unsigned jobs, const std::vect
   };
   const auto started = Clock::now();
   std::vector<std::thread> workers;
-  for (unsigned j = 0; j < jobs; ++j) workers.emplace_back(work, config.domain_id + static_cast<int>(j));
+  for (unsigned j = 0; j < jobs; ++j) workers.emplace_back(work, config.domain_id + static_cast<int>(j), j);
   for (std::thread& w : workers) w.join();
   const double wall_s = std::chrono::duration<double>(Clock::now() - started).count();
   const std::vector<VariantResult> results = board.close();
