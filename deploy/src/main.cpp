@@ -1,6 +1,8 @@
 // trep_launch: starts the whole graph from one deploy config (see launcher.hpp).
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -13,14 +15,17 @@
 #include "trep/deploy/launcher.hpp"
 #include "trep/deploy/supervisor.hpp"
 #include "trep/experiment/runner.hpp"
+#include "trep/experiment/sweep.hpp"
 #include "trep/trajectory/trajectory.hpp"
 
 int main(int argc, char** argv) {
   trep::Shutdown::install();
-  CLI::App app{"TREP-R launcher: runs the process graph for every run of a deploy config and writes metrics.json"};
+  CLI::App app{"TREP-R launcher: runs the process graph for every run (or every variant of the sweep) of a deploy "
+               "config and writes metrics.json"};
   std::string config_file = trep::source_path("deploy/scenario.yaml");
   std::string bin_dir, output_dir, law, clock, plant, device, log_level, graph, qos_file, security_dir, host;
   int domain = -1, rt_priority = -1;
+  unsigned jobs = trep::experiment::available_cores();
   double radius = 0;
   app.add_option("--config", config_file, "deploy YAML (default: deploy/scenario.yaml)")->check(CLI::ExistingFile);
   app.add_option("--bin-dir", bin_dir, "build tree holding the process executables (default: this program's)");
@@ -42,6 +47,16 @@ int main(int argc, char** argv) {
                  "graph id: the DDS partition trep.<graph> of every process, so launches sharing a domain never see "
                  "each other (overrides graph and $TREP_GRAPH; default: launch-<pid>)")
       ->check([](const std::string& g) { return trep::dds::graph_id_problem(g); });
+  app.add_option("--jobs", jobs,
+                 "a sweep's variants run at once, each in a graph of its own (default: the cores available, here " +
+                     std::to_string(jobs) + "; 1: one after the other)")
+      ->check(trep::integer_in(1, 256));
+  long sweep_variant = -1;
+  int sweep_domain = -1;
+  app.add_option("--sweep-variant", sweep_variant, "internal: run only this variant of the sweep (a sweep's own launcher)")
+      ->check(trep::integer_in(0, 1000000))
+      ->group("");
+  app.add_option("--sweep-domain", sweep_domain, "internal: that variant's domain")->check(trep::integer_in(0, 232))->group("");
   app.add_option("--host", host, "a graph split across hosts (the config's hosts:): start this host's processes only");
   bool no_logger = false, no_plots = false, secure = false;
   app.add_flag("--secure", secure,
@@ -63,6 +78,20 @@ int main(int argc, char** argv) {
     if (bin_dir.empty()) bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().parent_path().string();
     config.bin_dir = bin_dir;
     if (!output_dir.empty()) config.output_dir = std::filesystem::absolute(output_dir).string();
+    if (app.count("--jobs") && !config.sweep)
+      throw std::invalid_argument("--jobs: only a sweep's variants run in parallel, and " + config_file + " has no sweep");
+    if (config.sweep && sweep_variant < 0) {
+      // The progress line stands in for each run's info lines (the variants' own go to their folders).
+      if (log_level.empty() && std::getenv("TREP_LOG_LEVEL") == nullptr) spdlog::set_level(spdlog::level::warn);
+    }
+    if (config.sweep) {
+      // A sweep's lists say what its variants are; a flag that overrode them would make it another sweep.
+      if (!law.empty()) throw std::invalid_argument("--law: the sweep's variants take their laws from sweep.law");
+      if (radius > 0 && !config.sweep->radii_m.empty())
+        throw std::invalid_argument("--radius: the sweep's variants take their radii from sweep.radius_m");
+      if (!clock.empty() && clock != "lockstep")
+        throw std::invalid_argument("--clock: a sweep's variants run lockstep, got '" + clock + "'");
+    }
     if (!law.empty()) {
       trep::controller::parse_law(law);
       trep::deploy::RunSpec run;
@@ -143,6 +172,15 @@ int main(int argc, char** argv) {
       trep::deploy::prepare_security(config.security, trep::source_path(""));
     } catch (const trep::deploy::RunInterrupted&) {
       return 130;
+    }
+    if (sweep_variant >= 0)
+      return trep::experiment::run_sweep_variant(config, static_cast<std::size_t>(sweep_variant),
+                                                 sweep_domain >= 0 ? sweep_domain : config.domain_id);
+    if (config.sweep) {
+      // Each variant's launcher: this launch's own flags (so the same config), plus which variant.
+      std::vector<std::string> launcher_argv = {std::filesystem::canonical("/proc/self/exe").string()};
+      launcher_argv.insert(launcher_argv.end(), argv + 1, argv + argc);
+      return trep::experiment::run_sweep(config, jobs, launcher_argv);
     }
     const std::unique_ptr<trep::ChildProcess> discovery_server = trep::deploy::start_discovery_server(config);
     return trep::experiment::run_experiment(config);

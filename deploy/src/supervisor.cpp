@@ -147,10 +147,12 @@ class Graph {
       : lifecycle_(monitor.lifecycle()), participant_(monitor.participant()), host_(std::move(host)) {}
 
   // Starts the row here, or, if it runs on another host, watches it there through its lifecycle.
-  void start(const ProcessRow& row, const ChildProcess::Env& env) {
+  // `log_dir`: the process's stdout and stderr go to <log_dir>/<name>.log ("" the launcher's own).
+  void start(const ProcessRow& row, const ChildProcess::Env& env, const std::string& log_dir) {
     if (host_(row).empty()) {
       spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
-      children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env));
+      const std::string log = log_dir.empty() ? "" : (std::filesystem::path(log_dir) / (row.name + ".log")).string();
+      children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env, log, log));
     } else {
       children_.push_back(nullptr);
     }
@@ -438,7 +440,7 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   Graph graph(monitor, elsewhere);
   if (config.logger && !elsewhere(table.front()).empty()) result.log_file.clear();  // the log is on the logger's host
   for (const ProcessRow& row : table)
-    if (!row.starts_the_run) graph.start(row, env);
+    if (!row.starts_the_run) graph.start(row, env, config.process_log_dir);
   supervise(
       config.start_timeout_s,
       [&] {
@@ -451,7 +453,7 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
         return monitor.graph_matched() && graph.not_ready().empty();
       });
   for (const ProcessRow& row : table)
-    if (row.starts_the_run) graph.start(row, env);
+    if (row.starts_the_run) graph.start(row, env, config.process_log_dir);
   const auto t0 = Clock::now();
   supervise(config.run_timeout_s, [] { return std::string("the run to complete"); },
             [&] { return graph.check(run.allow_safe_stop); });
