@@ -21,6 +21,7 @@
 #include "trep/components/convert.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/lifecycle.hpp"
+#include "trep/components/paths.hpp"
 #include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
@@ -316,7 +317,8 @@ std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config)
   spdlog::info("starting the discovery server on {}", server.locator());
   return std::make_unique<ChildProcess>("discovery_server",
                                         std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l",
-                                                                 server.address, "-p", std::to_string(server.port)});
+                                                                 server.address, "-p", std::to_string(server.port), "-x",
+                                                                 source_path("deploy/discovery_server.xml")});
 }
 
 GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,

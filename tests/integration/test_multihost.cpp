@@ -5,7 +5,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -18,6 +20,7 @@ namespace {
 constexpr int kDomainSplit = 186;
 constexpr int kDomainLost = 187;
 constexpr int kDomainDelay = 188;
+constexpr int kDomainServer = 189;
 
 // Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2).
 class TwoHosts {
@@ -70,8 +73,10 @@ class TwoHosts {
 
 // The repo's scenario split: the plant on robot, the rest on control; the discovery server on
 // `server_host`.
-std::string write_split_config(const TempDir& dir, const TwoHosts& hosts, const std::string& server_host = "control") {
-  std::string config = read_file(source("deploy/scenario.yaml"));
+// `base`: the config split (default the repo's scenario).
+std::string write_split_config(const TempDir& dir, const TwoHosts& hosts, const std::string& server_host = "control",
+                               const std::string& base = "") {
+  std::string config = read_file(base.empty() ? source("deploy/scenario.yaml") : base);
   config.replace(config.find("qos: deploy/qos.xml"), 19, "qos: deploy/qos_multihost.xml");
   config += "graph: split\nhosts:\n  control: [logger, trajectory, controller]\n  robot: [plant]\n"
             "discovery_server: {host: " + server_host + ", address: " + hosts.address_of(server_host) + ", port: 11811}\n";
@@ -181,4 +186,67 @@ TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByName) {
   EXPECT_LT(detected_s, 8.0) << "lease 3 s, plus the graph's stop";
   control.wait_for(std::chrono::seconds(5));
   EXPECT_TRUE(processes_on_domain(kDomainLost).empty());
+}
+
+// The discovery server only introduces participants: killed once the graph has matched, the run
+// goes on to its end; restarted, it introduces a participant that joins later within 5 s.
+TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopItAndARestartIntroducesALateJoiner) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(5);
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, hosts, "control", write_line_and_hold_config(dir, 40));
+  TempDir robot_out("trep_robot"), control_out("trep_control");
+  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
+  std::vector<std::string> robot_flags = flags, control_flags = flags;
+  robot_flags.insert(robot_flags.end(), {"--host", "robot"});
+  control_flags.insert(control_flags.end(), {"--host", "control"});
+  trep::ChildProcess robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), kDomainServer, robot_flags, config)),
+                           {}, robot_out.file("out"), robot_out.file("err"));
+  trep::ChildProcess control("control launcher",
+                             TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), kDomainServer, control_flags, config)),
+                             {}, control_out.file("out"), control_out.file("err"));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (read_file(robot_out.file("err")).find("graph matched") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(read_file(robot_out.file("err")).find("graph matched"), std::string::npos) << read_file(robot_out.file("err"));
+
+  // The control launcher's server is its child (ip netns exec becomes the launcher itself).
+  pid_t server = 0;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string stat = read_file(entry.path().string() + "/stat");
+    const std::size_t close = stat.rfind(')');
+    if (close == std::string::npos || stat.find("(fast-discovery") == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    std::string state;
+    pid_t parent = 0;
+    rest >> state >> parent;
+    if (parent == control.pid()) server = static_cast<pid_t>(std::stol(entry.path().filename().string()));
+  }
+  ASSERT_NE(server, 0) << "no fast-discovery-server under the control launcher";
+  kill(server, SIGKILL);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+
+  trep::ChildProcess restarted("discovery server",
+                               TwoHosts::in(hosts.control(), {"/usr/bin/fast-discovery-server", "-i", "0", "-l",
+                                                              hosts.control_address(), "-p", "11811", "-x",
+                                                              source("deploy/discovery_server.xml")}),
+                               {}, dir.file("server.out"), dir.file("server.err"));
+  const auto joined_at = std::chrono::steady_clock::now();
+  const ProgramResult late = run_program(
+      TwoHosts::in(hosts.robot(), {binary("tools/trep_topic/trep-topic"), "list", "--domain", std::to_string(kDomainServer),
+                                   "--qos", source("deploy/qos_multihost.xml"), "--timeout", "5"}),
+      {{"ROS_DISCOVERY_SERVER", hosts.control_address() + ":11811"}}, std::chrono::seconds(20));
+  const double discovered_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - joined_at).count();
+  EXPECT_EQ(late.status, 0) << late.out << late.err;
+  EXPECT_NE(late.out.find("trep/plant/state"), std::string::npos) << late.out;
+  EXPECT_LT(discovered_s, 7.0) << "5 s of discovery plus the tool's start";
+
+  const std::optional<int> control_status = control.wait_for(std::chrono::seconds(60));
+  const std::optional<int> robot_status = robot.wait_for(std::chrono::seconds(30));
+  ASSERT_TRUE(control_status.has_value() && robot_status.has_value());
+  EXPECT_EQ(*control_status, 0) << read_file(control_out.file("err"));
+  EXPECT_EQ(*robot_status, 0) << read_file(robot_out.file("err"));
+  EXPECT_FALSE(read_file(control_out.file("metrics.json")).empty());
+  restarted.stop(std::chrono::milliseconds(2000));
 }
