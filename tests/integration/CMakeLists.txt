@@ -85,7 +85,7 @@ target_link_libraries(test_security PRIVATE trep_test_support trep_dds GTest::gt
 target_compile_definitions(test_security PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_security ${graph_programs} trep-topic)
 gtest_discover_tests(test_security PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The graph split across two network namespaces (domains 186-188). Runs alone: it times leases.
+# The graph split across two network namespaces (domains 186-189). Runs alone: it times leases.
 add_executable(test_multihost test_multihost.cpp)
 target_link_libraries(test_multihost PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_multihost PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
