@@ -84,6 +84,31 @@ std::string write_split_config(const TempDir& dir, const TwoHosts& hosts, const 
   return dir.file("split.yaml");
 }
 
+// Both launchers of a split run in the background, their output in files.
+struct SplitLaunch {
+  SplitLaunch(const TwoHosts& hosts, const std::string& config, int domain, const std::vector<std::string>& flags)
+      : robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), domain, with_host(flags, "robot"), config)),
+              {}, robot_out.file("out"), robot_out.file("err")),
+        control("control launcher",
+                TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), domain, with_host(flags, "control"), config)),
+                {}, control_out.file("out"), control_out.file("err")) {}
+  static std::vector<std::string> with_host(std::vector<std::string> flags, const std::string& host) {
+    flags.insert(flags.end(), {"--host", host});
+    return flags;
+  }
+  std::string robot_err() const { return read_file(robot_out.file("err")); }
+  // Whether the robot's plant reported its graph matched (it runs), waiting 60 s at most.
+  bool plant_running() const {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (robot_err().find("graph matched") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return robot_err().find("graph matched") != std::string::npos;
+  }
+  TempDir robot_out{"trep_robot"}, control_out{"trep_control"};
+  trep::ChildProcess robot, control;
+};
+
+
 // Both launchers of one split run, the robot's in the background; what each wrote.
 struct SplitRun {
   ProgramResult control;
@@ -92,13 +117,12 @@ struct SplitRun {
 };
 SplitRun run_split(const TwoHosts& hosts, const std::string& config, int domain, const std::vector<std::string>& flags) {
   TempDir robot_out("trep_robot"), control_out("trep_control");
-  std::vector<std::string> robot_flags = flags, control_flags = flags;
-  robot_flags.insert(robot_flags.end(), {"--host", "robot"});
-  control_flags.insert(control_flags.end(), {"--host", "control"});
-  trep::ChildProcess robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), domain, robot_flags, config)),
+  trep::ChildProcess robot("robot launcher",
+                           TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), domain, SplitLaunch::with_host(flags, "robot"), config)),
                            {}, robot_out.file("out"), robot_out.file("err"));
   SplitRun run;
-  run.control = run_program(TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), domain, control_flags, config)), {},
+  run.control = run_program(TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), domain,
+                                                                        SplitLaunch::with_host(flags, "control"), config)), {},
                             std::chrono::seconds(180));
   run.robot_status = robot.wait_for(std::chrono::seconds(30));
   run.robot_err = read_file(robot_out.file("err"));
@@ -155,36 +179,24 @@ TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByName) {
   TwoHosts hosts(2);
   TempDir dir("trep_split");
   const std::string config = write_split_config(dir, hosts, "robot");
-  TempDir robot_out("trep_robot"), control_out("trep_control");
-  trep::ChildProcess robot("robot launcher",
-                           TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), kDomainLost,
-                                                                     {"--law", "pivs", "--no-plots", "--host", "robot"}, config)),
-                           {}, robot_out.file("out"), robot_out.file("err"));
-  trep::ChildProcess control("control launcher",
-                             TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), kDomainLost,
-                                                                         {"--law", "pivs", "--no-plots", "--host", "control"}, config)),
-                             {}, control_out.file("out"), control_out.file("err"));
+  SplitLaunch split(hosts, config, kDomainLost, {"--law", "pivs", "--no-plots"});
   // Once the plant runs, the control host's launcher and its children (killed with it) die.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (read_file(robot_out.file("err")).find("graph matched") == std::string::npos &&
-         std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_NE(read_file(robot_out.file("err")).find("graph matched"), std::string::npos) << read_file(robot_out.file("err"));
+  ASSERT_TRUE(split.plant_running()) << split.robot_err();
   const auto killed_at = std::chrono::steady_clock::now();
   for (const pid_t p : processes_on_domain(kDomainLost))
-    if (p != robot.pid() && p != control.pid()) {
+    if (p != split.robot.pid() && p != split.control.pid()) {
       const std::string comm = read_file("/proc/" + std::to_string(p) + "/comm");
       if (comm.rfind("trep_plant_sim", 0) != 0 && comm.rfind("fast-discovery", 0) != 0) kill(p, SIGKILL);
     }
-  control.send_signal(SIGKILL);
-  const std::optional<int> robot_status = robot.wait_for(std::chrono::seconds(30));
+  split.control.send_signal(SIGKILL);
+  const std::optional<int> robot_status = split.robot.wait_for(std::chrono::seconds(30));
   const double detected_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
   ASSERT_TRUE(robot_status.has_value()) << "the robot's launcher did not end";
   EXPECT_NE(*robot_status, 0);
-  const std::string err = read_file(robot_out.file("err"));
+  const std::string err = read_file(split.robot_out.file("err"));
   EXPECT_NE(err.find("on host 'control' lost: its participant left the domain"), std::string::npos) << err;
   EXPECT_LT(detected_s, 8.0) << "lease 3 s, plus the graph's stop";
-  control.wait_for(std::chrono::seconds(5));
+  split.control.wait_for(std::chrono::seconds(5));
   EXPECT_TRUE(processes_on_domain(kDomainLost).empty());
 }
 
@@ -196,21 +208,8 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
   TwoHosts hosts(5);
   TempDir dir("trep_split");
   const std::string config = write_split_config(dir, hosts, "control", write_line_and_hold_config(dir, 10));
-  TempDir robot_out("trep_robot"), control_out("trep_control");
-  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
-  std::vector<std::string> robot_flags = flags, control_flags = flags;
-  robot_flags.insert(robot_flags.end(), {"--host", "robot"});
-  control_flags.insert(control_flags.end(), {"--host", "control"});
-  trep::ChildProcess robot("robot launcher", TwoHosts::in(hosts.robot(), launcher_argv(robot_out.path(), kDomainServer, robot_flags, config)),
-                           {}, robot_out.file("out"), robot_out.file("err"));
-  trep::ChildProcess control("control launcher",
-                             TwoHosts::in(hosts.control(), launcher_argv(control_out.path(), kDomainServer, control_flags, config)),
-                             {}, control_out.file("out"), control_out.file("err"));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (read_file(robot_out.file("err")).find("graph matched") == std::string::npos &&
-         std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_NE(read_file(robot_out.file("err")).find("graph matched"), std::string::npos) << read_file(robot_out.file("err"));
+  SplitLaunch split(hosts, config, kDomainServer, {"--law", "pivs", "--no-plots"});
+  ASSERT_TRUE(split.plant_running()) << split.robot_err();
 
   // The control launcher's server is its child (ip netns exec becomes the launcher itself).
   pid_t server = 0;
@@ -222,16 +221,16 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
     std::string state;
     pid_t parent = 0;
     rest >> state >> parent;
-    if (parent == control.pid()) server = static_cast<pid_t>(std::stol(entry.path().filename().string()));
+    if (parent == split.control.pid()) server = static_cast<pid_t>(std::stol(entry.path().filename().string()));
   }
   ASSERT_NE(server, 0) << "no fast-discovery-server under the control launcher";
   kill(server, SIGKILL);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
 
-  const std::optional<int> control_status = control.wait_for(std::chrono::seconds(60));
-  const std::optional<int> robot_status = robot.wait_for(std::chrono::seconds(30));
+  const std::optional<int> control_status = split.control.wait_for(std::chrono::seconds(60));
+  const std::optional<int> robot_status = split.robot.wait_for(std::chrono::seconds(30));
   ASSERT_TRUE(control_status.has_value() && robot_status.has_value());
-  EXPECT_EQ(*control_status, 0) << read_file(control_out.file("err"));
-  EXPECT_EQ(*robot_status, 0) << read_file(robot_out.file("err"));
-  EXPECT_FALSE(read_file(control_out.file("metrics.json")).empty());
+  EXPECT_EQ(*control_status, 0) << read_file(split.control_out.file("err"));
+  EXPECT_EQ(*robot_status, 0) << read_file(split.robot_out.file("err"));
+  EXPECT_FALSE(read_file(split.control_out.file("metrics.json")).empty());
 }
