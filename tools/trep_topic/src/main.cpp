@@ -566,7 +566,7 @@ int run_pub(const Options& o, const std::string& topic, const std::string& field
                     o.security(), o.identity);
   fdds::TypeSupport support(t->make_type_support());
   support->auto_fill_type_information(false);  // as every trep writer: Cyclone rejects Fast DDS 2.9's (components/src/dds.cpp)
-  if (std::getenv("ROS_DISCOVERY_SERVER") != nullptr) support->auto_fill_type_object(false);  // as dds.cpp's topic()
+  if (observer.uses_discovery_server()) support->auto_fill_type_object(false);
   if (support.register_type(observer.participant()) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error(fmt::format("cannot register type {}", t->type_name));
   fdds::Topic* dds_topic = observer.participant()->create_topic(topic, t->type_name, fdds::TOPIC_QOS_DEFAULT);

@@ -56,6 +56,8 @@ class Observer : public eprosima::fastdds::dds::DomainParticipantListener {
   Observer& operator=(const Observer&) = delete;
 
   eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
+  // Joined through a Discovery Server (ROS_DISCOVERY_SERVER): announce types by name only, as dds.cpp's topic().
+  bool uses_discovery_server() const { return discovery_server_; }
   eprosima::fastdds::dds::Publisher* publisher() { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
 
@@ -91,6 +93,7 @@ class Observer : public eprosima::fastdds::dds::DomainParticipantListener {
   std::map<eprosima::fastrtps::rtps::GUID_t, EndpointInfo> endpoints_;
   std::map<std::string, eprosima::fastrtps::types::DynamicType_ptr> discovered_types_;  // by topic
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  bool discovery_server_ = false;  // a Discovery Server's (super) client
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
 };
