@@ -22,6 +22,14 @@
 
     <participant profile_name="trep_participant" is_default_profile="true">
       <rtps>
+        <!-- A new participant whose first discovery exchange is lost (measured here: 1 in 100 over
+             shared memory, 1 in 8 over UDP) waits for the peer's next announcement: every 3 s by
+             default, 0.5 s here (measured worst case 0.5 s instead of 2.9 s, UDP). -->
+        <builtin>
+          <discovery_config>
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
         <userTransports>
           <transport_id>trep_shm</transport_id>
           <transport_id>trep_udp_loopback</transport_id>

@@ -18,7 +18,8 @@
         <builtin>
           <discovery_config>
             <leaseDuration><sec>3</sec></leaseDuration>
-            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <!-- as deploy/qos.xml: a lost first exchange is repeated within 0.5 s -->
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
         <userTransports>

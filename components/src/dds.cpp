@@ -181,6 +181,10 @@ void load_profiles(const std::string& qos_file) {
     throw std::runtime_error(fmt::format("{}: cannot load the Fast DDS QoS profiles", qos_file));
   }
   loaded.insert(qos_file);
+  // Fast DDS's own log shows errors only; TREP_FASTDDS_WARNINGS=1 adds its warnings (discovery,
+  // security handshakes) when a graph does not come together.
+  if (const char* warnings = std::getenv("TREP_FASTDDS_WARNINGS"); warnings != nullptr && std::string(warnings) == "1")
+    fdds::Log::SetVerbosity(fdds::Log::Warning);
   // Type information is announced only if registered before the first writer exists.
   registertrepTypes();
 }

@@ -1,5 +1,7 @@
 #include "trep/components/lifecycle.hpp"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -80,7 +82,8 @@ LifecycleState Reporter::state() const {
 }
 
 GraphStatus::GraphStatus(dds::Participant& participant)
-    : reader_(participant, topics::kLifecycle.name, topics::kLifecycle.reader_profile,
+    : participant_(participant),
+      reader_(participant, topics::kLifecycle.name, topics::kLifecycle.reader_profile,
               [this](const ProcessStatus& status, const auto&) {
                 std::lock_guard<std::mutex> lock(mutex_);
                 by_process_[status.process()] = status;
@@ -98,7 +101,12 @@ std::vector<std::string> GraphStatus::not_ready(const std::vector<std::string>& 
   for (const std::string& name : names) {
     const std::optional<ProcessStatus> status = of(name);
     if (!status) {
-      out.push_back(name + " not seen");
+      const std::vector<std::string> writers = reader_.matched_participants();
+      const bool writer_matched = std::find(writers.begin(), writers.end(), name) != writers.end();
+      out.push_back(name + " not seen" +
+                    (writer_matched                        ? std::string(" (its lifecycle writer matched, no status received)")
+                     : participant_.sees_participant(name) ? " (a participant named " + name + " discovered, no lifecycle writer of it matched)"
+                                                           : " (no participant named " + name + " discovered)"));
     } else if (status->state() != LifecycleState::LIFECYCLE_READY && status->state() != LifecycleState::LIFECYCLE_RUNNING) {
       out.push_back(describe(*status));
     }

@@ -125,6 +125,28 @@ std::size_t remove_dead_segments(const std::set<std::string>& segments) {
   return remove_files(dead);
 }
 
+std::size_t remove_zombie_segments() {
+  std::vector<std::string> candidates;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("fastrtps_", 0) != 0 || name.rfind("fastrtps_port", 0) == 0) continue;
+    if (name.size() > 3 && name.compare(name.size() - 3, 3, "_el") == 0) candidates.push_back(name.substr(0, name.size() - 3));
+  }
+  if (candidates.empty()) return 0;
+  const std::set<std::string> in_use = shm_files_in_use();
+  const auto now = std::filesystem::file_time_type::clock::now();
+  std::vector<std::filesystem::path> dead;
+  for (const std::string& segment : candidates) {
+    if (in_use.count(segment) != 0 || in_use.count(segment + "_el") != 0) continue;
+    const std::filesystem::path lock = kShmDir / (segment + "_el");
+    const auto written = std::filesystem::last_write_time(lock, ec);
+    if (ec || now - written < std::chrono::seconds(2) || !lock_is_free(lock)) continue;
+    dead.push_back(kShmDir / segment);
+    dead.push_back(lock);
+  }
+  return remove_files(dead);
+}
 
 std::size_t remove_dead_ports(int domain) {
   std::vector<std::filesystem::path> dead;

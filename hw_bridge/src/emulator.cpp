@@ -269,11 +269,11 @@ struct RobotEmulator::Impl {
     s.commands = commands.counters();
     return fmt::format(
         "mode={} periods={} wall_s={:.3f} sensor_sent={} sensor_lost={} send_errors={} command_received={} "
-        "command_lost={} "
+        "command_lost={} command_delayed_at_end={} "
         "delay_overflow={} paced_timeouts={} paced_resends={} watchdog_trips={} estop_presses={} late_ticks={} "
         "step_us_median={:.0f} step_us_p99={:.0f} step_us_max={:.0f} tick_late_us_p99={:.0f} commands: {}",
         options.paced ? "paced" : "realtime", s.periods, wall_s, s.sensor_sent, s.sensor_lost, s.send_errors,
-        s.command_received, s.command_lost, s.delay_overflow, s.paced_timeouts, s.paced_resends, s.watchdog_trips, s.estop_presses, s.late_ticks,
+        s.command_received, s.command_lost, inbound.size(), s.delay_overflow, s.paced_timeouts, s.paced_resends, s.watchdog_trips, s.estop_presses, s.late_ticks,
         step_time.percentile_us(0.5), step_time.percentile_us(0.99), step_time.max_us(), lateness.percentile_us(0.99),
         s.commands.to_string());
   }

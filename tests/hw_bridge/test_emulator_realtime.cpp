@@ -64,8 +64,8 @@ TEST(RobotEmulator, RunsWithDelayAndLossAndCountsTheLosses) {
   EXPECT_LE(sum.at("command_received"), answers);
   EXPECT_GE(sum.at("command_received"), answers - 2);
   const double processed = sum.at("accepted") + sum.at("rejected") + sum.at("command_lost");
-  EXPECT_LE(processed, sum.at("command_received"));
-  EXPECT_GE(processed, sum.at("command_received") - 1);  // one may sit in the delay line at the end
+  // Commands received in the last delay before the end were never due (more on a late final tick).
+  EXPECT_EQ(processed + sum.at("command_delayed_at_end") + sum.at("delay_overflow"), sum.at("command_received")) << b.out();
   // 1 % loss never silences 10 periods in a row; on an overloaded machine a stall might.
   EXPECT_LE(sum.at("watchdog_trips"), 1) << b.out();
   const Log log = b.log();

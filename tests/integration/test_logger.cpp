@@ -61,7 +61,11 @@ StallRun record_through_a_stall(int domain, bool best_effort, std::chrono::milli
     auto send = [&](std::uint64_t n, microseconds pause) {
       for (std::uint64_t k = 0; k < n; ++k, ++run.sent) {
         msg.seq(run.sent);
-        if (!writer.write(msg)) throw std::runtime_error("write " + std::to_string(run.sent) + " failed");
+        // A write that waited out its blocking time (1 s: a loaded machine drains slowly after
+        // SIGCONT) was not taken: it is written again, so the count still says what was sent.
+        int attempts = 0;
+        while (!writer.write(msg))
+          if (++attempts == 10) throw std::runtime_error("write " + std::to_string(run.sent) + " failed 10 times");
         if (pause.count() > 0) std::this_thread::sleep_for(pause);
       }
     };
@@ -106,11 +110,11 @@ TEST(Logger, ReliableRecorderBackPressuresAStallAndLosesNothing) {
 
 TEST(Logger, BestEffortRecorderNeverBlocksAndCountsExactlyWhatItMissed) {
   const DomainShmGuard shm_guard{kDomainStallBestEffort};
-  const StallRun run = record_through_a_stall(kDomainStallBestEffort, true, std::chrono::milliseconds(1000));
+  const StallRun run = record_through_a_stall(kDomainStallBestEffort, true, std::chrono::milliseconds(2000));
   ASSERT_EQ(run.logger_status, 0) << run.logger_out;
-  // Fast DDS holds a write once, ~0.3 s, when the stopped reader's shared-memory port is full; it
-  // never waits for the reader itself.
-  EXPECT_LT(run.stalled_writes_s, 0.6) << "a best-effort reader must not hold the writer for the stall";
+  // Fast DDS holds a write once, ~0.3 s (0.7 s on a loaded machine), when the stopped reader's
+  // shared-memory port is full; it never waits for the reader itself, as a reliable one makes it.
+  EXPECT_LT(run.stalled_writes_s, 1.0) << "a best-effort reader must not hold the writer for the 2 s stall";
   std::smatch m;
   const std::regex state_line(R"(trep/plant/state\s+(\d+)(?:\s+\((\d+) missed\))?(?:\s+\((\d+) published before)?)");
   ASSERT_TRUE(std::regex_search(run.logger_out, m, state_line)) << run.logger_out;

@@ -145,7 +145,8 @@ std::vector<pid_t> processes_with_env(const std::string& needle) {
 }
 
 void clean_shm_of_domain(int domain) {
-  run_program({"/usr/bin/fastdds", "shm", "clean"}, {}, std::chrono::seconds(30));
+  // Not `fastdds shm clean`: it removes the segment of a participant another test is creating.
+  trep::remove_zombie_segments();
   for (const std::string& f : trep::shm_port_files(domain)) std::filesystem::remove(f);
 }
 

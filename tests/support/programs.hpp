@@ -75,7 +75,7 @@ std::vector<pid_t> processes_of_graph(const std::string& graph);
 // Processes (other than this one) with `needle` (NAME=value) in their environment.
 std::vector<pid_t> processes_with_env(const std::string& needle);
 
-// After a process was killed: clears zombie segments (`fastdds shm clean`) and the domain's ports.
+// After a process was killed: clears zombie segments (remove_zombie_segments) and the domain's ports.
 void clean_shm_of_domain(int domain);
 
 // Cleans the domain's shared memory when the test ends, whether it passed or failed.

@@ -51,10 +51,12 @@ class GraphStatus {
  public:
   explicit GraphStatus(dds::Participant& participant);
   std::optional<ProcessStatus> of(const std::string& process) const;
-  // The processes of `names` that are not READY or RUNNING yet, each with its status (or "not seen").
+  // The processes of `names` that are not READY or RUNNING yet, each with its status (or "not seen",
+  // with how far discovery got: the participant, its lifecycle writer).
   std::vector<std::string> not_ready(const std::vector<std::string>& names) const;
 
  private:
+  dds::Participant& participant_;
   mutable std::mutex mutex_;
   std::map<std::string, ProcessStatus> by_process_;
   dds::Reader<ProcessStatus, ProcessStatusPubSubType> reader_;

@@ -25,6 +25,13 @@ std::set<std::string> shm_segments_of(const std::set<pid_t>& pids);
 // returns how many files were removed. A segment still in use is left alone.
 std::size_t remove_dead_segments(const std::set<std::string>& segments);
 
+// Removes, machine-wide, every participant segment whose owner is gone: its lock is free, no
+// process has it or its lock mapped or open, and the lock is older than two seconds. Unlike
+// `fastdds shm clean`, it never takes the segment of a participant being created (its lock file
+// exists a moment before it is locked), so it is safe while other graphs run. Returns how many
+// files were removed.
+std::size_t remove_zombie_segments();
+
 // Removes the port files of `domain` once no process listens on any of them (a live participant
 // may still have a dead port mapped); a port made less than a second ago is left alone. Returns
 // how many files were removed.
