@@ -77,18 +77,12 @@ add_dependencies(test_lifecycle ${graph_programs} trep-topic)
 # trep-log play against a real reader.
 trep_add_test(test_play SOURCES test_play.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
 add_dependencies(test_play ${graph_programs} trep-log)
-# DDS Security: the secure graph, and who it refuses (domains 180-184). Runs alone. The three tests
-# that start a whole secure graph carry the label secure_graph, which scripts/run_tests.sh leaves
-# out: about one suite run in three, a secure graph's start-up never completes (a reader that never
-# matches its writer, or a lifecycle status never received, within 30 s), as README "DDS Security" says.
+# DDS Security: the secure graph, and who it refuses (domains 180-184). Runs alone.
 add_executable(test_security test_security.cpp)
 target_link_libraries(test_security PRIVATE trep_test_support trep_dds GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_security PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_security ${graph_programs} trep-topic)
-gtest_discover_tests(test_security TEST_FILTER "Security.AnIdentity*:Security.AnExpired*" TEST_LIST security_tests
-                     PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(test_security TEST_FILTER "Security.TheSecure*:Security.AnUnauthenticated*:Security.AForged*"
-                     TEST_LIST secure_graph_tests PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(test_security PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # The graph split across two network namespaces (domains 186-189). Runs alone: it times leases.
 add_executable(test_multihost test_multihost.cpp)
 target_link_libraries(test_multihost PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
