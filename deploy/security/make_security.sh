@@ -118,7 +118,8 @@ done
 # writers need a grant; no unauthenticated participant joins. Endpoint discovery and liveliness go
 # over the plain built-in endpoints (enable_*_protection false): over Fast DDS 2.9.1's secure ones,
 # a pair of endpoints never matched in about one secure start in four to ten (measured); without
-# them 24 of 24 did. The domain's discovery/liveliness kinds apply to those secure endpoints only.
+# them 69 of 72 started (README "DDS Security"). The domain's discovery/liveliness kinds apply to
+# those secure endpoints only.
 # The protection is the submessage's (metadata_protection_kind), which covers the serialized data
 # inside it: payload protection (data_protection_kind) in Fast DDS 2.9.1 here leaves every reader
 # without the writer's key material ("Error decoding encoded payload"), and no sample arrives.

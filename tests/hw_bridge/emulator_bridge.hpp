@@ -2,6 +2,8 @@
 // This test acting as the bridge: a UDP endpoint on an ephemeral port, trep_robot_emulator started
 // to send to it (ChildProcess, files in a TempDir), and readers of its log and summary.
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <cmath>
 #include <cstring>
@@ -60,6 +62,28 @@ inline Log parse_log(const std::string& text) {
   return log;
 }
 
+// This thread at SCHED_FIFO 80 while it lives (the emulator runs at 81), as a real bridge's loop:
+// at normal priority a loaded machine (CI, two tests at once) delayed the test's answers past the
+// robot's watchdog. Without the privilege it stays as it was.
+class ScopedFifo {
+ public:
+  ScopedFifo() {
+    saved_ok_ = pthread_getschedparam(pthread_self(), &policy_, &param_) == 0;
+    const sched_param fifo{80};
+    if (saved_ok_) pthread_setschedparam(pthread_self(), SCHED_FIFO, &fifo);
+  }
+  ~ScopedFifo() {
+    if (saved_ok_) pthread_setschedparam(pthread_self(), policy_, &param_);
+  }
+  ScopedFifo(const ScopedFifo&) = delete;
+  ScopedFifo& operator=(const ScopedFifo&) = delete;
+
+ private:
+  bool saved_ok_ = false;
+  int policy_ = SCHED_OTHER;
+  sched_param param_{};
+};
+
 // This test as the bridge: a UDP endpoint on an ephemeral port and the emulator sending to it.
 class TestBridge {
  public:
@@ -107,6 +131,7 @@ class TestBridge {
 
   // Answers every sensor packet with `respond` (nullopt: stay silent) until the emulator exits.
   void serve(const std::function<std::optional<CommandPacket>(const SensorPacket&)>& respond) {
+    const ScopedFifo realtime;
     while (auto s = receive()) {
       received_.push_back(*s);
       if (auto c = respond(*s)) send(*c);
