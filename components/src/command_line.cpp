@@ -1,5 +1,6 @@
 #include "trep/components/command_line.hpp"
 
+#include <arpa/inet.h>
 #include <fmt/format.h>
 
 #include <cerrno>
@@ -70,6 +71,12 @@ CLI::Validator integer_in(long min, long max) {
         return fmt::format("expected an integer in {}, got {}", range, text);
       },
       "in " + range);
+}
+
+std::string ip_address_problem(const std::string& address) {
+  in6_addr parsed{};
+  if (inet_pton(AF_INET, address.c_str(), &parsed) == 1 || inet_pton(AF_INET6, address.c_str(), &parsed) == 1) return "";
+  return "expected an IPv4 or IPv6 address (e.g. 127.0.0.1), got '" + address + "'";
 }
 
 }  // namespace trep

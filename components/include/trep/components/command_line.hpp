@@ -16,6 +16,8 @@ std::optional<int> parse_command_line(CLI::App& app, int argc, char** argv, cons
 CLI::Validator finite_in(double min, double max, const std::string& unit = "");  // [min, max]
 CLI::Validator positive_up_to(double max, const std::string& unit = "");         // (0, max]
 CLI::Validator integer_in(long min, long max);                                   // min..max
+// "" for an IPv4 or IPv6 literal (e.g. 127.0.0.1, ::1), else what is wrong with it.
+std::string ip_address_problem(const std::string& address);
 
 // Bounds shared by flags and YAML keys of several programs (README, "Validation ranges").
 inline constexpr double kMaxStartTimeoutS = 600;  // any wait for peers or a command

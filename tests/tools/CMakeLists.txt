@@ -1,0 +1,2 @@
+# The tools of tools/ (trep-topic and trep-log are tested from integration/).
+add_subdirectory(live_view)
