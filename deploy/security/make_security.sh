@@ -40,6 +40,7 @@ roles=(
   "trep_hw_bridge|trep/plant/state trep/bridge/status trep/lifecycle|trep/controller/command trep/trajectory trep/bridge/estop|trep.*"
   "trep_logger|trep/lifecycle|*|trep.*"
   "trep_launch|trep/bridge/estop|trep/controller/diagnostics trep/trajectory trep/bridge/status trep/lifecycle|trep.*"
+  "trep_live_view|trep/lifecycle|*|trep.*"
   "trep_topic|-|*|trep.*"
   "trep_operator|trep/bridge/estop|*|trep.*"
   "trep_log_play|*|-|trep.replay"

@@ -98,7 +98,7 @@ std::string plant_keys() {
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
   doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
-                   "trajectory", "runs", "sweep", "logger", "plots", "plot_runs", "friction_identification"});
+                   "trajectory", "runs", "sweep", "logger", "live_view", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
@@ -187,6 +187,16 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     l.expect_only({"enabled", "config"});
     c.logger = l.get_bool("enabled", true);
     if (l.has("config")) c.logger_config = resolve(l["config"].as_string(), root);
+  }
+  if (doc.has("live_view")) {
+    const config::Node v = doc["live_view"];
+    v.expect_only({"enabled", "address", "port"});
+    c.live_view.enabled = v.get_bool("enabled", false);
+    if (v.has("address")) {
+      c.live_view.address = v["address"].as_string();
+      if (const std::string problem = ip_address_problem(c.live_view.address); !problem.empty()) v["address"].fail(problem);
+    }
+    if (v.has("port")) c.live_view.port = static_cast<int>(v["port"].as_int_in(1, 65535));
   }
   c.plots = doc.get_bool("plots", true);
   if (doc.has("plot_runs")) {

@@ -58,7 +58,10 @@ int main(int argc, char** argv) {
       ->group("");
   app.add_option("--sweep-domain", sweep_domain, "internal: that variant's domain")->check(trep::integer_in(0, 232))->group("");
   app.add_option("--host", host, "a graph split across hosts (the config's hosts:): start this host's processes only");
-  bool no_logger = false, no_plots = false, secure = false;
+  bool no_logger = false, no_plots = false, secure = false, live_view = false;
+  app.add_flag("--live-view", live_view,
+               "start trep_live_view with the logger: the graph live in Foxglove (overrides live_view.enabled; "
+               "ws://127.0.0.1:8765 unless live_view.address/port say otherwise)");
   app.add_flag("--secure", secure,
                "DDS Security for the whole graph (overrides security.enabled): identities, grants and signed documents "
                "from security.dir (default out/security, made or refreshed by deploy/security/make_security.sh)");
@@ -135,6 +138,7 @@ int main(int argc, char** argv) {
       config.identify_friction_from.clear();
     }
     if (no_plots) config.plots = false;
+    if (live_view) config.live_view.enabled = true;
     if (rt_priority >= 0) {
       if (rt_priority == 1) throw std::invalid_argument("--rt-priority: expected 0 (off) or 2..98, got 1");
       config.rt_priority = rt_priority;

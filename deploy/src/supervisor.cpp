@@ -366,6 +366,13 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
     // Started first and stopped last, so it records the whole run.
     table.push_back({"logger", "trep_logger", command("logger/trep_logger", args), false, false, true, "logger"});
   }
+  if (config.live_view.enabled) {
+    // Beside the logger (its host, its last wave of the stop), so a viewer sees the run to its end.
+    table.push_back({"live_view", "trep_live_view",
+                     command("tools/live_view/trep_live_view",
+                             {"--address", config.live_view.address, "--port", std::to_string(config.live_view.port)}),
+                     false, false, true, "logger"});
+  }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};

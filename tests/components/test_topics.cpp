@@ -42,7 +42,8 @@ TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
 
 TEST(TopicCatalog, ReadersAndWritersByProcessName) {
   EXPECT_TRUE(topics::read_by(topics::kPlantState, "trep_controller"));
-  EXPECT_TRUE(topics::read_by(topics::kPlantState, "trep_logger"));  // the last of the list
+  EXPECT_TRUE(topics::read_by(topics::kPlantState, "trep_logger"));
+  EXPECT_TRUE(topics::read_by(topics::kPlantState, "trep_live_view"));  // the last of the list
   EXPECT_FALSE(topics::read_by(topics::kPlantState, "trep_plant_sim"));
   EXPECT_FALSE(topics::read_by(topics::kPlantState, "trep_"));  // whole names only
   EXPECT_FALSE(topics::read_by(topics::kPlantState, ""));

@@ -56,35 +56,35 @@ eprosima::fastdds::dds::TopicDataType* make_process_status();
 
 inline constexpr Topic kPlantState{"trep/plant/state", "trep::PlantState", Role::Stream,
                                    dds::kStreamWriterProfile, dds::kStreamReaderProfile,
-                                   "trep_plant_sim, trep_hw_bridge", "trep_controller, trep_trajectory, trep_logger",
+                                   "trep_plant_sim, trep_hw_bridge", "trep_controller, trep_trajectory, trep_logger, trep_live_view",
                                    true, detail::make_plant_state};
 inline constexpr Topic kCommand{"trep/controller/command", "trep::JointCommand", Role::Stream,
                                 dds::kStreamWriterProfile, dds::kStreamReaderProfile,
-                                "trep_controller", "trep_plant_sim, trep_hw_bridge, trep_logger",
+                                "trep_controller", "trep_plant_sim, trep_hw_bridge, trep_logger, trep_live_view",
                                 true, detail::make_joint_command};
 inline constexpr Topic kDiagnostics{"trep/controller/diagnostics", "trep::ControllerDiagnostics", Role::Stream,
                                     dds::kStreamWriterProfile, dds::kStreamReaderProfile,
-                                    "trep_controller", "trep_launch, trep_logger, tools",
+                                    "trep_controller", "trep_launch, trep_logger, trep_live_view, tools",
                                     false, detail::make_controller_diagnostics};
 inline constexpr Topic kTrajectory{"trep/trajectory", "trep::TrajectoryPlan", Role::Latched,
                                    dds::kLatchedWriterProfile, dds::kLatchedReaderProfile,
-                                   "trep_trajectory", "trep_controller, trep_plant_sim, trep_hw_bridge, trep_launch, trep_logger",
+                                   "trep_trajectory", "trep_controller, trep_plant_sim, trep_hw_bridge, trep_launch, trep_logger, trep_live_view",
                                    false, detail::make_trajectory_plan};
 inline constexpr Topic kBaseEstimate{"trep/controller/base_estimate", "trep::BaseEstimate", Role::Stream,
                                      dds::kStreamWriterProfile, dds::kStreamReaderProfile,
-                                     "trep_controller", "trep_logger, tools",
+                                     "trep_controller", "trep_logger, trep_live_view, tools",
                                      false, detail::make_base_estimate};
 inline constexpr Topic kBridgeStatus{"trep/bridge/status", "trep::BridgeStatus", Role::Latched,
                                      dds::kLatchedWriterProfile, dds::kLatchedReaderProfile,
-                                     "trep_hw_bridge", "trep_launch, trep_logger, tools",
+                                     "trep_hw_bridge", "trep_launch, trep_logger, trep_live_view, tools",
                                      false, detail::make_bridge_status};
 inline constexpr Topic kBridgeEstop{"trep/bridge/estop", "trep::EStop", Role::Latched,
                                     dds::kLatchedWriterProfile, dds::kLatchedReaderProfile,
-                                    "tools, trep_launch", "trep_hw_bridge, trep_logger",
+                                    "tools, trep_launch", "trep_hw_bridge, trep_logger, trep_live_view",
                                     false, detail::make_estop};
 inline constexpr Topic kLifecycle{"trep/lifecycle", "trep::ProcessStatus", Role::Latched,
                                   dds::kStatusWriterProfile, dds::kStatusReaderProfile,
-                                  "every process of the graph", "trep_launch, trep_logger, tools",
+                                  "every process of the graph", "trep_launch, trep_logger, trep_live_view, tools",
                                   false, detail::make_process_status};
 
 // Every topic above, in that order.

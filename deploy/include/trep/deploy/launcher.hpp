@@ -45,6 +45,14 @@ struct DiscoveryServerConfig {
   std::string locator() const { return address + ":" + std::to_string(port); }
 };
 
+// The live view (trep_live_view, the launcher's --live-view): the graph in Foxglove over its
+// WebSocket protocol, started with the logger (on the logger's host) and stopped with the graph.
+struct LiveViewConfig {
+  bool enabled = false;
+  std::string address = "127.0.0.1";  // loopback: this machine only
+  int port = 8765;
+};
+
 // The placement keys of the process table: what `hosts:` places (plant: the plant process and
 // the emulator of the hardware path).
 inline const std::vector<std::string> kPlacementKeys = {"logger", "trajectory", "controller", "plant"};
@@ -83,6 +91,7 @@ struct LaunchConfig {
   std::optional<SweepSpec> sweep;
   bool logger = true;       // record each run to <output_dir>/<law>.mcap and take the metrics from it
   std::string logger_config;
+  LiveViewConfig live_view;
   bool plots = true;        // the Fig. 6 panels from the logs
   std::vector<std::string> plot_runs;  // which runs the panels overlay (empty: all)
   std::string identify_friction_from;  // run whose log gives <output_dir>/friction.yaml (needs the logger)
