@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs every package the project needs (build, run, test): Debian's, then the npm packages of
-# the MCAP interoperability test. Idempotent; `apt-get update` runs first whenever anything is missing.
+# the MCAP interoperability and live-view tests. Idempotent; `apt-get update` runs first whenever anything is missing.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 packages=(
@@ -12,6 +12,7 @@ packages=(
   graphviz gnuplot-nox iproute2 procps rt-tests stress-ng tshark
   cyclonedds-dev cyclonedds-tools
   openssl libssl-dev
+  libwebsocketpp-dev libasio-dev
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -27,8 +28,11 @@ if ((${#missing[@]})); then
   apt-get -o DPkg::Lock::Timeout=600 update -qq
   apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${missing[@]}"
 fi
-interop="$root/tests/interop"
-if [ ! -f "$interop/node_modules/.package-lock.json" ] || [ "$interop/package-lock.json" -nt "$interop/node_modules/.package-lock.json" ]; then
-  echo "setup: npm ci in tests/interop"
-  (cd "$interop" && npm ci --no-audit --no-fund --loglevel=error)
-fi
+# The Node tests' packages, exactly as their package-lock.json pins them.
+for node_dir in tests/interop tests/tools/live_view; do
+  dir="$root/$node_dir"
+  if [ ! -f "$dir/node_modules/.package-lock.json" ] || [ "$dir/package-lock.json" -nt "$dir/node_modules/.package-lock.json" ]; then
+    echo "setup: npm ci in $node_dir"
+    (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+done
