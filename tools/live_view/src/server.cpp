@@ -27,6 +27,10 @@ using WsServer = websocketpp::server<websocketpp::config::asio>;
 using Handle = websocketpp::connection_hdl;
 using Frame = std::vector<std::uint8_t>;
 
+// A queue is drained this long after its first new message, so that one wake-up of the I/O thread
+// carries a batch (a lockstep run publishes ~12,000 samples a second: a wake-up each cost the loop
+// ~10 % on 2 cores); a viewer draws at ~60 Hz.
+constexpr auto kBatch = std::chrono::milliseconds(5);
 // How often a client's queue is tried again while its socket still holds socket_buffer_bytes.
 constexpr long kRetryMs = 2;
 // At most one "messages dropped" status per client per this period.
@@ -217,11 +221,14 @@ struct Server::Impl {
     }
   }
 
-  // Under client.mutex: posts one drain to the I/O thread unless one is pending.
+  // Under client.mutex: arms one drain, kBatch from now, unless one is pending.
   void schedule_drain(Client& client) {
     if (client.drain_scheduled || client.queue.empty()) return;
     client.drain_scheduled = true;
-    asio::post(ws.get_io_service(), [this, h = client.hdl] { drain(h); });
+    auto timer = std::make_shared<asio::steady_timer>(ws.get_io_service(), kBatch);
+    timer->async_wait([this, h = client.hdl, timer](const std::error_code& ec) {
+      if (!ec) drain(h);
+    });
   }
 
   // On the I/O thread: moves queued frames into the socket while it holds less than
