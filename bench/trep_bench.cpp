@@ -98,6 +98,9 @@ constexpr int kDomainsUsed = 7;
 // The sweep throughput: this many jobs against one, the target on 2 cores (issue 12, part 4).
 constexpr int kSweepJobs = 2;
 constexpr double kSweepSpeedupTarget = 1.6;
+// --only live_view: the viewer's TCP port, and how much slower a lockstep step may be with one client.
+constexpr int kLiveViewBenchPort = 18799;
+constexpr double kLiveViewStepRatioTarget = 1.1;
 
 double micros(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
 
@@ -704,6 +707,7 @@ class PlantLoopClock {
 struct LockstepRun {
   std::uint64_t steps = 0;  // the plan's periods: one state, command and step each
   double loop_wall_s = 0;
+  std::uint64_t viewer_states = 0, viewer_messages = 0;  // what the live view's client decoded (a viewer run)
   double step_us() const { return loop_wall_s * 1e6 / static_cast<double>(steps); }
 };
 
@@ -715,7 +719,10 @@ json read_json(const fs::path& path) {
 
 // The scenario's pivs run (trajectory, controller, plant; the logger too if `with_logger`).
 // With `base.security_dir`, the graph is --secure with that material (the observer joins as trep_topic).
-LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger) {
+// With `with_viewer`, the launcher starts the live view (--live-view) and Foxglove's Node client
+// (tests/tools/live_view/live_view_client.mjs) subscribes to every channel and decodes every sample.
+LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
+                              bool with_viewer = false) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -725,12 +732,32 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
                                    tmp.file("out"), "--no-plots", "--log-level", "warn"};
   if (!with_logger) argv.push_back("--no-logger");
   if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
+  std::optional<trep::ChildProcess> viewer;
+  if (with_viewer) {
+    std::ofstream(tmp.file("live_view.yaml")) << read_text(trep::source_path("deploy/scenario.yaml"))
+                                              << "\nlive_view:\n  port: " << kLiveViewBenchPort << "\n";
+    argv.insert(argv.end(), {"--config", tmp.file("live_view.yaml"), "--live-view"});
+    // It connects while the graph starts (it retries until the server listens) and ends when the server closes.
+    viewer.emplace("live_view_client",
+                   std::vector<std::string>{"/usr/bin/env", "node", trep::source_path("tests/tools/live_view/live_view_client.mjs"),
+                                            "--url", "ws://127.0.0.1:" + std::to_string(kLiveViewBenchPort), "--all",
+                                            "--out", tmp.file("viewer.json"), "--connect-timeout", "60"},
+                   trep::ChildProcess::Env{}, tmp.file("viewer.out"), tmp.file("viewer.err"));
+  }
   trep::ChildProcess launch("trep_launch", argv, {}, tmp.file("launch.out"), tmp.file("launch.err"));
   const int status = wait_child(launch, 600s);
   if (status != 0)
     throw std::runtime_error("trep_launch failed (" + trep::ChildProcess::describe(status) + "): " +
                              tail_lines(read_text(tmp.file("launch.err")), 4));
   LockstepRun run;
+  if (viewer) {
+    if (const int viewer_status = wait_child(*viewer, 60s); viewer_status != 0)
+      throw std::runtime_error("the live view's client failed (" + trep::ChildProcess::describe(viewer_status) +
+                               "): " + tail_lines(read_text(tmp.file("viewer.err")), 2));
+    const json counts = read_json(tmp.file("viewer.json")).at("counts");
+    run.viewer_states = counts.value(trep::topics::kPlantState.name, 0);
+    for (const auto& [topic, n] : counts.items()) run.viewer_messages += n.get<std::uint64_t>();
+  }
   run.steps = read_json(tmp.file("out/metrics.json")).at("pivs").at("samples").get<std::uint64_t>();
   const std::optional<double> wall = loop_clock.loop_wall_s();
   if (!wall) throw std::runtime_error("the plant's running and stopping reports on trep/lifecycle were not both seen");
@@ -1421,6 +1448,37 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     });
   }
 
+  if (options.wants("live_view")) {
+    measured(figures, {"live_view_step_us"}, Target::at_most(kLiveViewStepRatioTarget, "issue 9, part 5"), [&] {
+      // Alternating, so that the machine's load drifts across both alike.
+      std::vector<double> without, with, ratio;
+      std::uint64_t viewer_states = 0, viewer_messages = 0, steps = 0;
+      for (int r = 0; r < reps; ++r) {
+        const std::string of = ", repetition " + std::to_string(r + 1) + " of " + std::to_string(reps);
+        progress("lockstep scenario (pivs, logger on) without a viewer" + of);
+        const LockstepRun none = run_lockstep_once(build_dir, domain(1), true);
+        progress("lockstep scenario (pivs, logger on) with the live view and one Foxglove client on every channel" + of);
+        const LockstepRun one = run_lockstep_once(build_dir, domain(1), true, true);
+        without.push_back(none.step_us());
+        with.push_back(one.step_us());
+        ratio.push_back(one.step_us() / none.step_us());
+        viewer_states += one.viewer_states;
+        viewer_messages += one.viewer_messages;
+        steps += one.steps;
+      }
+      const std::string what = "lockstep_step_us.logger_on's measure (the scenario's pivs run through trep_launch)";
+      figures["live_view_step_us"]["no_client"] = scalar_figure(spread_of(without), "us", true, Target::none(), what + ", no live view");
+      figures["live_view_step_us"]["one_client"] = scalar_figure(
+          spread_of(with), "us", true, Target::none(),
+          what + ", --live-view with Foxglove's Node client subscribed to every channel; it decoded " +
+              std::to_string(viewer_states) + " of " + std::to_string(steps) + " states, " + std::to_string(viewer_messages) +
+              " messages in all");
+      figures["live_view_step_us"]["ratio"] = scalar_figure(
+          spread_of(ratio), "", true, Target::at_most(kLiveViewStepRatioTarget, "issue 9, part 5: within 10 % of none"),
+          "one_client / no_client of the same repetition");
+    });
+  }
+
   if (options.wants("bridge")) {
     measured(figures, {"bridge_rt"}, Target::none(), [&] {
       progress("real time of the hardware bridge (trep_bridge_bench), " + number_text(options.rt_seconds) + " s per scheduling");
@@ -1537,9 +1595,9 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--only", options.only,
-                 "run only these parts: plant, law, pingpong, lockstep, security, mcap, recorder, realtime, bridge, sweep "
+                 "run only these parts: plant, law, pingpong, lockstep, security, mcap, recorder, realtime, bridge, sweep, live_view "
                  "(comma-separated)")
-      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "security", "mcap", "recorder", "realtime", "bridge", "sweep"}))
+      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "security", "mcap", "recorder", "realtime", "bridge", "sweep", "live_view"}))
       ->delimiter(',');
   std::string role, reliability = "reliable";
   int command_readers = 1;
