@@ -143,6 +143,11 @@ struct Server::Impl {
       if (it == clients.end()) return;  // a refused handshake never opened
       client = it->second;
       clients.erase(it);
+      // Closed by stop(): stop() hands its summary over.
+      if (stopping.load()) {
+        closed_by_stop.push_back(client->summary());
+        return;
+      }
     }
     log_summary(client->summary(), "disconnected");
   }
@@ -294,8 +299,8 @@ struct Server::Impl {
     // answer the close handshake is cut off.
     if (io_done_future.wait_for(kStopGrace) != std::future_status::ready) ws.stop();
     if (thread.joinable()) thread.join();
-    std::vector<ClientSummary> left;
     std::lock_guard<std::mutex> lock(clients_mutex);
+    std::vector<ClientSummary> left = closed_by_stop;
     for (const auto& [hdl, client] : clients) left.push_back(client->summary());
     clients.clear();
     return left;
@@ -311,6 +316,7 @@ struct Server::Impl {
   mutable std::mutex clients_mutex;  // before any client's mutex
   std::map<Handle, std::shared_ptr<Client>, std::owner_less<Handle>> clients;
   std::map<std::uint32_t, std::map<std::string, LatchedSample>> latched_samples;  // channel -> key -> newest
+  std::vector<ClientSummary> closed_by_stop;
   std::promise<void> io_done;
   std::future<void> io_done_future = io_done.get_future();
   std::thread thread;

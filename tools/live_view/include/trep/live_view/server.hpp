@@ -46,7 +46,8 @@ class Server {
   void publish(std::uint32_t channel_id, std::uint64_t timestamp_ns, const std::uint8_t* payload, std::size_t size,
                const std::string& latch_key = "");
   // Closes every connection and stops the I/O thread within about a second; idempotent.
-  // Returns the clients still connected then (those that left earlier were logged at their disconnect).
+  // Returns the clients connected when it was called (those that left earlier were logged at
+  // their disconnect); the first call only.
   std::vector<ClientSummary> stop();
 
   int port() const;
