@@ -215,6 +215,7 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (c.clock != "lockstep") s.fail("variants run lockstep (deterministic, and parallel real-time runs would share the cores their deadlines need)");
     if (doc.has("friction_identification")) s.fail("has no runs to identify friction from (friction_identification)");
     if (doc.has("plot_runs")) s.fail("draws no Fig. 6 panels (plot_runs): trep-log plot draws a variant's log");
+    if (c.live_view.enabled) doc["live_view"].fail("serves one graph, and a sweep's variants run side by side: give one of them");
     c.sweep = load_sweep(s, c, root);
     return c;
   }

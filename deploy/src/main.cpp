@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
         throw std::invalid_argument("--radius: the sweep's variants take their radii from sweep.radius_m");
       if (!clock.empty() && clock != "lockstep")
         throw std::invalid_argument("--clock: a sweep's variants run lockstep, got '" + clock + "'");
+      if (live_view) throw std::invalid_argument("--live-view: the live view serves one graph, and a sweep's variants run side by side");
     }
     if (!law.empty()) {
       trep::controller::parse_law(law);

@@ -175,6 +175,11 @@ TEST(LiveView, BadFlagsAndKeysAreOneLineAndExit2) {
   expect_error(launch_with("  address: nowhere\n"), 2, "live_view.address");
   expect_error(launch_with("  enabled: maybe\n"), 2, "live_view.enabled");
   expect_error(launch_with("  colour: blue\n"), 2, "colour");
+  write_file(dir.file("sweep.yaml"), "sweep:\n  law: [pivs, pinv]\nlive_view:\n  enabled: true\n");
+  expect_error(run_program(launcher_argv(dir.path(), kDomainFlags, {}, dir.file("sweep.yaml"))), 2, "live_view: serves one graph");
+  write_file(dir.file("sweep.yaml"), "sweep:\n  law: [pivs, pinv]\n");
+  expect_error(run_program(launcher_argv(dir.path(), kDomainFlags, {"--live-view"}, dir.file("sweep.yaml"))), 2,
+               "--live-view: the live view serves one graph");
   EXPECT_TRUE(processes_on_domain(kDomainFlags).empty());
 }
 
