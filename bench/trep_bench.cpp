@@ -719,10 +719,16 @@ json read_json(const fs::path& path) {
 
 // The scenario's pivs run (trajectory, controller, plant; the logger too if `with_logger`).
 // With `base.security_dir`, the graph is --secure with that material (the observer joins as trep_topic).
-// With `with_viewer`, the launcher starts the live view (--live-view) and Foxglove's Node client
-// (tests/tools/live_view/live_view_client.mjs) subscribes to every channel and decodes every sample.
+// What watches a lockstep run live: the live view (--live-view), and Foxglove's Node client
+// (tests/tools/live_view/live_view_client.mjs) subscribed to every channel, decoding every sample.
+struct Viewer {
+  bool live_view = false;
+  bool client = false;
+  bool client_niced = false;  // the client at nice 19: it gets the CPU only when the loop's processes leave it
+};
+
 LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                              bool with_viewer = false) {
+                              const Viewer& watched_by = {}) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -733,16 +739,18 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
   if (!with_logger) argv.push_back("--no-logger");
   if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
   std::optional<trep::ChildProcess> viewer;
-  if (with_viewer) {
+  if (watched_by.live_view) {
     std::ofstream(tmp.file("live_view.yaml")) << read_text(trep::source_path("deploy/scenario.yaml"))
                                               << "\nlive_view:\n  port: " << kLiveViewBenchPort << "\n";
     argv.insert(argv.end(), {"--config", tmp.file("live_view.yaml"), "--live-view"});
+  }
+  if (watched_by.client) {
     // It connects while the graph starts (it retries until the server listens) and ends when the server closes.
-    viewer.emplace("live_view_client",
-                   std::vector<std::string>{"/usr/bin/env", "node", trep::source_path("tests/tools/live_view/live_view_client.mjs"),
-                                            "--url", "ws://127.0.0.1:" + std::to_string(kLiveViewBenchPort), "--all",
-                                            "--out", tmp.file("viewer.json"), "--connect-timeout", "60"},
-                   trep::ChildProcess::Env{}, tmp.file("viewer.out"), tmp.file("viewer.err"));
+    std::vector<std::string> client = {"/usr/bin/env", "node", trep::source_path("tests/tools/live_view/live_view_client.mjs"),
+                                       "--url", "ws://127.0.0.1:" + std::to_string(kLiveViewBenchPort), "--all",
+                                       "--out", tmp.file("viewer.json"), "--connect-timeout", "60"};
+    if (watched_by.client_niced) client.insert(client.begin(), {"/usr/bin/nice", "-n", "19"});
+    viewer.emplace("live_view_client", client, trep::ChildProcess::Env{}, tmp.file("viewer.out"), tmp.file("viewer.err"));
   }
   trep::ChildProcess launch("trep_launch", argv, {}, tmp.file("launch.out"), tmp.file("launch.err"));
   const int status = wait_child(launch, 600s);
@@ -1450,32 +1458,51 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
 
   if (options.wants("live_view")) {
     measured(figures, {"live_view_step_us"}, Target::at_most(kLiveViewStepRatioTarget, "issue 9, part 5"), [&] {
-      // Alternating, so that the machine's load drifts across both alike.
-      std::vector<double> without, with, ratio;
-      std::uint64_t viewer_states = 0, viewer_messages = 0, steps = 0;
+      // Alternating, so that the machine's load drifts across every variant alike.
+      struct Variant {
+        const char* key;
+        Viewer viewer;
+        const char* what;
+        std::vector<double> step_us;
+        std::uint64_t viewer_states = 0, viewer_messages = 0, steps = 0;
+      };
+      std::vector<Variant> variants = {
+          {"no_live_view", {}, "no live view", {}},
+          {"live_view_no_client", {true, false, false}, "--live-view, no client connected", {}},
+          {"one_client", {true, true, false}, "--live-view with Foxglove's Node client subscribed to every channel", {}},
+          {"one_client_niced", {true, true, true}, "the same with the client at nice 19", {}}};
       for (int r = 0; r < reps; ++r) {
-        const std::string of = ", repetition " + std::to_string(r + 1) + " of " + std::to_string(reps);
-        progress("lockstep scenario (pivs, logger on) without a viewer" + of);
-        const LockstepRun none = run_lockstep_once(build_dir, domain(1), true);
-        progress("lockstep scenario (pivs, logger on) with the live view and one Foxglove client on every channel" + of);
-        const LockstepRun one = run_lockstep_once(build_dir, domain(1), true, true);
-        without.push_back(none.step_us());
-        with.push_back(one.step_us());
-        ratio.push_back(one.step_us() / none.step_us());
-        viewer_states += one.viewer_states;
-        viewer_messages += one.viewer_messages;
-        steps += one.steps;
+        for (Variant& v : variants) {
+          progress(std::string("lockstep scenario (pivs, logger on), ") + v.what + ", repetition " + std::to_string(r + 1) +
+                   " of " + std::to_string(reps));
+          const LockstepRun run = run_lockstep_once(build_dir, domain(1), true, v.viewer);
+          v.step_us.push_back(run.step_us());
+          v.viewer_states += run.viewer_states;
+          v.viewer_messages += run.viewer_messages;
+          v.steps += run.steps;
+        }
       }
-      const std::string what = "lockstep_step_us.logger_on's measure (the scenario's pivs run through trep_launch)";
-      figures["live_view_step_us"]["no_client"] = scalar_figure(spread_of(without), "us", true, Target::none(), what + ", no live view");
-      figures["live_view_step_us"]["one_client"] = scalar_figure(
-          spread_of(with), "us", true, Target::none(),
-          what + ", --live-view with Foxglove's Node client subscribed to every channel; it decoded " +
-              std::to_string(viewer_states) + " of " + std::to_string(steps) + " states, " + std::to_string(viewer_messages) +
-              " messages in all");
-      figures["live_view_step_us"]["ratio"] = scalar_figure(
-          spread_of(ratio), "", true, Target::at_most(kLiveViewStepRatioTarget, "issue 9, part 5: within 10 % of none"),
-          "one_client / no_client of the same repetition");
+      const std::string what = "lockstep_step_us.logger_on's measure (the scenario's pivs run through trep_launch), ";
+      json& node = figures["live_view_step_us"];
+      for (const Variant& v : variants) {
+        const std::string decoded = v.viewer.client ? "; the client decoded " + std::to_string(v.viewer_states) + " of " +
+                                                          std::to_string(v.steps) + " states, " +
+                                                          std::to_string(v.viewer_messages) + " messages in all"
+                                                    : "";
+        node[v.key] = scalar_figure(spread_of(v.step_us), "us", true, Target::none(), what + v.what + decoded);
+      }
+      auto ratio_to_none = [&](const Variant& v) {
+        std::vector<double> ratio;
+        for (std::size_t r = 0; r < v.step_us.size(); ++r) ratio.push_back(v.step_us[r] / variants[0].step_us[r]);
+        return spread_of(ratio);
+      };
+      node["ratio"] = scalar_figure(ratio_to_none(variants[2]), "", true,
+                                    Target::at_most(kLiveViewStepRatioTarget, "issue 9, part 5: within 10 % of none"),
+                                    "one_client / no_live_view of the same repetition");
+      node["ratio_no_client"] = scalar_figure(ratio_to_none(variants[1]), "", true, Target::none(),
+                                              "live_view_no_client / no_live_view of the same repetition");
+      node["ratio_niced_client"] = scalar_figure(ratio_to_none(variants[3]), "", true, Target::none(),
+                                                 "one_client_niced / no_live_view of the same repetition");
     });
   }
 
