@@ -54,10 +54,12 @@ std::vector<std::string> client_argv(int port, std::vector<std::string> flags) {
   return argv;
 }
 
-// The repo's scenario with the live view on `port`.
+// The scenario's pivs run with the live view on `port`. A safe stop is a result: a VM stall of ten
+// periods trips a real-time run's watchdog, and the plant publishes its 1 kHz states to the end either way.
 std::string write_live_view_config(const TempDir& dir, int port) {
   const std::string path = dir.file("live_view.yaml");
-  write_file(path, read_file(source("deploy/scenario.yaml")) + "\nlive_view:\n  port: " + std::to_string(port) + "\n");
+  write_file(path, "trajectory:\n  radius_m: 0.07\nruns:\n  - {law: pivs, allow_safe_stop: true}\nplots: false\n"
+                   "live_view:\n  port: " + std::to_string(port) + "\n");
   return path;
 }
 
@@ -86,7 +88,7 @@ struct LiveRun {
 
 LiveRun run_graph_with_client(int domain, int port, const std::string& clock, bool second_client_leaves_early) {
   TempDir dir;
-  BackgroundLaunch launch(domain, {"--law", "pivs", "--clock", clock, "--no-plots", "--live-view"},
+  BackgroundLaunch launch(domain, {"--clock", clock, "--live-view"},
                           write_live_view_config(dir, port));
   // A second viewer that connects, subscribes to everything and disconnects mid-run.
   std::optional<ChildProcess> brief;

@@ -336,8 +336,6 @@ void Server::publish(std::uint32_t channel_id, std::uint64_t timestamp_ns, const
 
 std::vector<ClientSummary> Server::stop() { return impl_->stop(); }
 
-int Server::port() const { return impl_->options.port; }
-
 std::size_t Server::clients() const {
   std::lock_guard<std::mutex> lock(impl_->clients_mutex);
   return impl_->clients.size();

@@ -50,7 +50,6 @@ class Server {
   // their disconnect); the first call only.
   std::vector<ClientSummary> stop();
 
-  int port() const;
   std::size_t clients() const;
 
  private:
