@@ -724,7 +724,6 @@ json read_json(const fs::path& path) {
 struct Viewer {
   bool live_view = false;
   bool client = false;
-  bool client_niced = false;  // the client at nice 19: it gets the CPU only when the loop's processes leave it
 };
 
 LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
@@ -749,7 +748,6 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
     std::vector<std::string> client = {"/usr/bin/env", "node", trep::source_path("tests/tools/live_view/live_view_client.mjs"),
                                        "--url", "ws://127.0.0.1:" + std::to_string(kLiveViewBenchPort), "--all",
                                        "--out", tmp.file("viewer.json"), "--connect-timeout", "60"};
-    if (watched_by.client_niced) client.insert(client.begin(), {"/usr/bin/nice", "-n", "19"});
     viewer.emplace("live_view_client", client, trep::ChildProcess::Env{}, tmp.file("viewer.out"), tmp.file("viewer.err"));
   }
   trep::ChildProcess launch("trep_launch", argv, {}, tmp.file("launch.out"), tmp.file("launch.err"));
@@ -1468,14 +1466,27 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
       };
       std::vector<Variant> variants = {
           {"no_live_view", {}, "no live view", {}},
-          {"live_view_no_client", {true, false, false}, "--live-view, no client connected", {}},
-          {"one_client", {true, true, false}, "--live-view with Foxglove's Node client subscribed to every channel", {}},
-          {"one_client_niced", {true, true, true}, "the same with the client at nice 19", {}}};
+          {"live_view_no_client", {true, false}, "--live-view, no client connected", {}},
+          {"one_client", {true, true}, "--live-view with Foxglove's Node client subscribed to every channel", {}}};
+      int retried = 0;
       for (int r = 0; r < reps; ++r) {
         for (Variant& v : variants) {
           progress(std::string("lockstep scenario (pivs, logger on), ") + v.what + ", repetition " + std::to_string(r + 1) +
                    " of " + std::to_string(reps));
-          const LockstepRun run = run_lockstep_once(build_dir, domain(1), true, v.viewer);
+          LockstepRun run;
+          // Once again after a failed run: under load the plant's RUNNING or STOPPING report can be
+          // overwritten in its keep-last-1 asynchronous status writer before it goes out.
+          for (int attempt = 0;; ++attempt) {
+            try {
+              run = run_lockstep_once(build_dir, domain(1), true, v.viewer);
+              break;
+            } catch (const std::exception& e) {
+              throw_if_interrupted();
+              if (attempt > 0) throw;
+              progress(std::string("run failed, once again: ") + e.what());
+              ++retried;
+            }
+          }
           v.step_us.push_back(run.step_us());
           v.viewer_states += run.viewer_states;
           v.viewer_messages += run.viewer_messages;
@@ -1498,11 +1509,10 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
       };
       node["ratio"] = scalar_figure(ratio_to_none(variants[2]), "", true,
                                     Target::at_most(kLiveViewStepRatioTarget, "issue 9, part 5: within 10 % of none"),
-                                    "one_client / no_live_view of the same repetition");
+                                    "one_client / no_live_view of the same repetition (" + std::to_string(retried) +
+                                        " failed runs repeated)");
       node["ratio_no_client"] = scalar_figure(ratio_to_none(variants[1]), "", true, Target::none(),
                                               "live_view_no_client / no_live_view of the same repetition");
-      node["ratio_niced_client"] = scalar_figure(ratio_to_none(variants[3]), "", true, Target::none(),
-                                                 "one_client_niced / no_live_view of the same repetition");
     });
   }
 
