@@ -95,8 +95,10 @@ async function main() {
         try {
           if (channel.encoding !== "cdr" || channel.schemaEncoding !== "omgidl")
             throw new Error(`${channel.topic}: encoding ${channel.encoding}, schema encoding ${channel.schemaEncoding}`);
-          const reader = new MessageReader(channel.schemaName, parseIDL(channel.schema));
-          bySubscription.set(client.subscribe(channel.id), { topic: channel.topic, reader });
+          // Subscribed first: parsing the IDL takes tens of ms, and the graph may start meanwhile.
+          const sub = { topic: channel.topic, reader: null };
+          bySubscription.set(client.subscribe(channel.id), sub);
+          sub.reader = new MessageReader(channel.schemaName, parseIDL(channel.schema));
         } catch (error) {
           fail(error);
         }

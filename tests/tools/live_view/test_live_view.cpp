@@ -253,8 +253,14 @@ TEST(LiveView, ForwardsEveryLockstepSampleWhileAnotherClientComesAndGoes) {
   ASSERT_FALSE(run.client.is_null());
   expect_advertised_like_the_log(run.client, kDomainLockstep);
   expect_samples_equal_the_log(run);
-  // The plant waited for the live view's readers (the catalog lists it): the client got them all.
-  EXPECT_EQ(run.client.at("counts").at("trep/plant/state").get<std::size_t>(), run.log_states.rows.size());
+  // The plant waited for the live view's readers (the catalog lists it), not for the client, which
+  // subscribes during the graph's start-up: from its first state on it got every one, to the last.
+  const json& samples = run.client.at("samples").at("trep/plant/state");
+  ASSERT_FALSE(samples.empty());
+  const long first_seq = samples.front().at("seq").get<long>();
+  EXPECT_LT(first_seq, 400) << "the client subscribed late in the run\n" << run.launcher_err;
+  EXPECT_EQ(samples.back().at("seq").get<long>(), 3999);
+  EXPECT_EQ(static_cast<long>(samples.size()), 4000 - first_seq) << run.launcher_err;
   EXPECT_EQ(run.log_states.rows.size(), 4000u);
   EXPECT_NE(run.launcher_err.find("client 1 ("), std::string::npos) << run.launcher_err;
   EXPECT_NE(run.launcher_err.find("client 2 ("), std::string::npos) << run.launcher_err;
