@@ -184,9 +184,15 @@ TEST(SweepGraph, CtrlCStopsEveryRunningVariant) {
   const auto t0 = std::chrono::steady_clock::now();
   launch.send_signal(SIGINT);
   const auto status = launch.wait_for(std::chrono::seconds(20));
-  ASSERT_TRUE(status.has_value()) << "the sweep did not stop";
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
-  EXPECT_EQ(*status, 130) << read_file(out.file("stderr"));
+  // What each running variant's launcher said, for a slow or unclean stop.
+  const auto variant_logs = [&] {
+    std::string text = read_file(out.file("stderr"));
+    for (const char* v : {"v0", "v1"}) text += std::string("\n--- ") + v + "/launcher.log:\n" + read_file(out.file(std::string(v) + "/launcher.log"));
+    return text;
+  };
+  ASSERT_TRUE(status.has_value()) << "the sweep did not stop\n" << variant_logs();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10)) << variant_logs();
+  EXPECT_EQ(*status, 130) << variant_logs();
   EXPECT_TRUE(nothing_left_on(kDomainInterrupt)) << "a clean stop leaves no processes and no shared-memory ports";
   const json sweep = read_json(out.file("sweep.json"));
   EXPECT_EQ(sweep.at("sweep").at("interrupted"), true);
