@@ -6,7 +6,7 @@ target_link_libraries(trep_bench_support PUBLIC nlohmann_json::nlohmann_json)
 
 add_executable(trep_bench trep_bench.cpp alloc_counter.cpp)
 target_link_libraries(trep_bench PRIVATE trep_bench_support trep_dds trep_mcap trep_controller_lib trep_plant_sim_lib
-                      trep_trajectory_lib)
+                      trep_trajectory_lib trep_hw_bridge_lib)
 # Simbody headers must not see NDEBUG (see the top CMakeLists).
 target_compile_options(trep_bench PRIVATE -UNDEBUG)
 # The programs it runs: the graph through the launcher, the logger's benches, the bridge's.

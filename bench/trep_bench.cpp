@@ -50,6 +50,9 @@
 #include "trep/components/topics.hpp"
 #include "trep/controller/laws.hpp"
 #include "trep/controller/pivs.hpp"
+#include "trep/hw_bridge/bridge_backend.hpp"
+#include "trep/hw_bridge/device_config.hpp"
+#include "trep/hw_bridge/state_estimator.hpp"
 #include "trep/logger/mcap.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant_sim/simbody_plant.hpp"
@@ -101,6 +104,10 @@ constexpr double kSweepSpeedupTarget = 1.6;
 // --only live_view: the viewer's TCP port, and how much slower a lockstep step may be with one client.
 constexpr int kLiveViewBenchPort = 18799;
 constexpr double kLiveViewStepRatioTarget = 1.1;
+// The hardware bridge's loop in-process (its allocations per period): this many paced periods.
+constexpr std::uint64_t kBridgeLoopPeriods = 5000;
+// Its first periods, counted apart: the bridge's one-off switch to running (status, log) is there.
+constexpr std::uint64_t kBridgeLoopStartPeriods = 10;
 
 double micros(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
 
@@ -524,6 +531,63 @@ struct ClosedLoop {
   double period_s = 0;
   double max_abs_base_x_m = 0;
 };
+
+// The hardware bridge's loop in this process (read, write, advance: what the plant driver calls
+// every period) against a paced trep_robot_emulator child, with no DDS: its heap allocations per
+// period (this process's, every thread) and its step time. Homing and the settle come first.
+struct BridgeLoop {
+  Stats step_us;
+  double allocations_per_step = 0;        // after the first kBridgeLoopStartPeriods
+  std::uint64_t allocations_at_start = 0;  // in those (the bridge switches to running there)
+  std::uint64_t periods = 0;
+};
+
+BridgeLoop run_bridge_loop(const trep::model::TrepModel& model, const fs::path& build_dir, int domain, std::uint64_t periods) {
+  namespace hw = trep::hw_bridge;
+  // The launcher's port rule for a domain's emulated robot (31000 + 4 domain, and one more).
+  const auto robot_port = static_cast<std::uint16_t>(31000 + 4 * domain);
+  hw::BridgeOptions options;
+  const std::string device_file = trep::source_path("hw_bridge/device.yaml");
+  options.device = hw::load_device_config(device_file, model.params.limits);
+  options.estimator = hw::load_state_estimator_config(device_file);
+  options.device.robot = hw::Endpoint{0x7F000001, robot_port};
+  options.device.bridge = hw::Endpoint{0x7F000001, static_cast<std::uint16_t>(robot_port + 1)};
+  options.period_s = model.control_period_s;
+  options.home_q_rad = model.initial_state.q;
+  options.connect_timeout_s = 10;
+  trep::TempDir dir("trep_bench_bridge");
+  trep::ChildProcess robot("trep_robot_emulator",
+                           {(build_dir / "hw_bridge/trep_robot_emulator").string(), "--paced", "--port",
+                            std::to_string(robot_port), "--bridge", options.device.bridge.to_string(), "--duration", "600"},
+                           {}, dir.file("robot.out"), dir.file("robot.err"));
+  hw::BridgeBackend bridge(options);
+  using trep::plant::Status;
+  if (bridge.configure() != Status::Ok || bridge.activate() != Status::Ok)
+    throw std::runtime_error("bridge loop: " + bridge.last_error() + "; robot: " + read_text(dir.file("robot.err")));
+  trep::plant::Sample sample;
+  trep::plant::Command command;
+  command.mode = trep::plant::CommandMode::Velocity;
+  std::vector<double> step_us;
+  step_us.reserve(periods);
+  const std::uint64_t allocations_before = trep::bench::allocation_count();
+  std::uint64_t allocations_at_start = 0;
+  for (std::uint64_t k = 0; k < periods; ++k) {
+    const auto t0 = Clock::now();
+    if (bridge.read(sample) != Status::Ok || bridge.write(command) != Status::Ok || bridge.advance() != Status::Ok)
+      throw std::runtime_error("bridge loop, period " + std::to_string(k) + ": " + bridge.last_error());
+    step_us.push_back(micros(Clock::now() - t0));
+    if (k + 1 == kBridgeLoopStartPeriods) allocations_at_start = trep::bench::allocation_count() - allocations_before;
+  }
+  const std::uint64_t allocations = trep::bench::allocation_count() - allocations_before - allocations_at_start;
+  bridge.deactivate();
+  robot.stop(std::chrono::milliseconds(2000));
+  BridgeLoop loop;
+  loop.step_us = summarize(step_us);
+  loop.periods = periods;
+  loop.allocations_at_start = allocations_at_start;
+  loop.allocations_per_step = static_cast<double>(allocations) / static_cast<double>(periods - kBridgeLoopStartPeriods);
+  return loop;
+}
 
 // The graph's loop without DDS: the controller's reference at plant time, the plant's state.
 ClosedLoop run_closed_loop(const trep::model::TrepModel& model) {
@@ -1155,6 +1219,17 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     progress(e.what());
     return std::string(e.what());
   };
+  // The bridge's loop once, before any DDS thread exists (its allocation count sees only the loop).
+  std::optional<BridgeLoop> bridge_loop;
+  std::optional<std::string> bridge_loop_error;
+  if (options.wants("bridge")) {
+    progress("the hardware bridge's loop in this process, against the paced emulated robot");
+    try {
+      bridge_loop = run_bridge_loop(model, build_dir, dds.domain_id + 4, kBridgeLoopPeriods);
+    } catch (const std::exception& e) {
+      bridge_loop_error = failure(e);
+    }
+  }
   for (int r = 0; r < reps; ++r) {
     const std::string of = ", repetition " + std::to_string(r + 1) + " of " + std::to_string(reps);
     if (options.wants("plant") || options.wants("law")) {
@@ -1517,6 +1592,25 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   }
 
   if (options.wants("bridge")) {
+    const std::string how = "heap allocations per period of the hardware bridge's loop (BridgeBackend read, write, "
+                            "advance, as the plant driver calls them) against the paced trep_robot_emulator, " +
+                            std::to_string(kBridgeLoopPeriods - kBridgeLoopStartPeriods) +
+                            " periods after the first " + std::to_string(kBridgeLoopStartPeriods) +
+                            ", before any DDS thread exists";
+    figures["allocations_per_step"]["bridge"] =
+        bridge_loop ? scalar_figure(spread_of({bridge_loop->allocations_per_step}), "allocations", std::nullopt,
+                                    Target::at_most(0, "none per period, issue 12"), how)
+                    : failed_figure(*bridge_loop_error, Target::at_most(0, "none per period, issue 12"));
+    if (bridge_loop)
+      figures["allocations_per_step"]["bridge_first_periods"] = scalar_figure(
+          spread_of({static_cast<double>(bridge_loop->allocations_at_start)}), "allocations", std::nullopt,
+          Target::none(), "heap allocations in all of the bridge loop's first " + std::to_string(kBridgeLoopStartPeriods) +
+                              " periods together (it switches to running, and logs it, in those)");
+    if (bridge_loop)
+      figures["bridge_loop_step_us"] = stats_figure(p50_p99_mean({bridge_loop->step_us}, 1.0), "us", std::nullopt,
+                                                    Target::none(), "p50",
+                                                    "one period of the bridge's loop against the paced robot (its "
+                                                    "physics and the UDP round trip included)");
     measured(figures, {"bridge_rt"}, Target::none(), [&] {
       progress("real time of the hardware bridge (trep_bridge_bench), " + number_text(options.rt_seconds) + " s per scheduling");
       const long seconds = static_cast<long>(std::max(options.rt_seconds, 3.0));
