@@ -37,6 +37,13 @@ std::size_t remove_files(const std::vector<std::filesystem::path>& files) {
   return removed;
 }
 
+// fastrtps_<id> for a participant segment's lock file fastrtps_<id>_el; "" for any other file.
+std::string segment_of_lock(const std::string& name) {
+  if (name.rfind("fastrtps_", 0) != 0 || name.rfind("fastrtps_port", 0) == 0) return "";
+  if (name.size() <= 3 || name.compare(name.size() - 3, 3, "_el") != 0) return "";
+  return name.substr(0, name.size() - 3);
+}
+
 // Names of the /dev/shm files some process has mapped or open now (/proc/*/maps and /proc/*/fd):
 // a participant being created opens an existing port file before it takes the port's lock.
 std::set<std::string> shm_files_in_use() {
@@ -104,12 +111,10 @@ std::set<std::string> shm_segments_of(const std::set<pid_t>& pids) {
   std::set<std::string> segments;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("fastrtps_", 0) != 0 || name.rfind("fastrtps_port", 0) == 0) continue;
-    if (name.size() < 3 || name.compare(name.size() - 3, 3, "_el") != 0) continue;
+    const std::string segment = segment_of_lock(entry.path().filename().string());
+    if (segment.empty()) continue;
     struct stat st {};
-    if (stat(entry.path().c_str(), &st) == 0 && holder_of_inode.count(st.st_ino))
-      segments.insert(name.substr(0, name.size() - 3));
+    if (stat(entry.path().c_str(), &st) == 0 && holder_of_inode.count(st.st_ino)) segments.insert(segment);
   }
   return segments;
 }
@@ -126,26 +131,21 @@ std::size_t remove_dead_segments(const std::set<std::string>& segments) {
 }
 
 std::size_t remove_zombie_segments() {
-  std::vector<std::string> candidates;
+  std::vector<std::string> locked_segments;
   std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("fastrtps_", 0) != 0 || name.rfind("fastrtps_port", 0) == 0) continue;
-    if (name.size() > 3 && name.compare(name.size() - 3, 3, "_el") == 0) candidates.push_back(name.substr(0, name.size() - 3));
-  }
-  if (candidates.empty()) return 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kShmDir, ec))
+    if (std::string segment = segment_of_lock(entry.path().filename().string()); !segment.empty())
+      locked_segments.push_back(std::move(segment));
+  if (locked_segments.empty()) return 0;
   const std::set<std::string> in_use = shm_files_in_use();
   const auto now = std::filesystem::file_time_type::clock::now();
-  std::vector<std::filesystem::path> dead;
-  for (const std::string& segment : candidates) {
+  std::set<std::string> untouched;  // nobody has them open or mapped, and not just made
+  for (const std::string& segment : locked_segments) {
     if (in_use.count(segment) != 0 || in_use.count(segment + "_el") != 0) continue;
-    const std::filesystem::path lock = kShmDir / (segment + "_el");
-    const auto written = std::filesystem::last_write_time(lock, ec);
-    if (ec || now - written < std::chrono::seconds(2) || !lock_is_free(lock)) continue;
-    dead.push_back(kShmDir / segment);
-    dead.push_back(lock);
+    const auto written = std::filesystem::last_write_time(kShmDir / (segment + "_el"), ec);
+    if (!ec && now - written >= std::chrono::seconds(2)) untouched.insert(segment);
   }
-  return remove_files(dead);
+  return remove_dead_segments(untouched);  // of those, the ones whose lock is free
 }
 
 std::size_t remove_dead_ports(int domain) {
