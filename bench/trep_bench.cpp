@@ -52,7 +52,6 @@
 #include "trep/controller/pivs.hpp"
 #include "trep/hw_bridge/bridge_backend.hpp"
 #include "trep/hw_bridge/device_config.hpp"
-#include "trep/hw_bridge/state_estimator.hpp"
 #include "trep/logger/mcap.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant_sim/simbody_plant.hpp"
@@ -544,21 +543,15 @@ struct BridgeLoop {
 
 BridgeLoop run_bridge_loop(const trep::model::TrepModel& model, const fs::path& build_dir, int domain, std::uint64_t periods) {
   namespace hw = trep::hw_bridge;
-  // The launcher's port rule for a domain's emulated robot (31000 + 4 domain, and one more).
-  const auto robot_port = static_cast<std::uint16_t>(31000 + 4 * domain);
   hw::BridgeOptions options;
-  const std::string device_file = trep::source_path("hw_bridge/device.yaml");
-  options.device = hw::load_device_config(device_file, model.params.limits);
-  options.estimator = hw::load_state_estimator_config(device_file);
-  options.device.robot = hw::Endpoint{0x7F000001, robot_port};
-  options.device.bridge = hw::Endpoint{0x7F000001, static_cast<std::uint16_t>(robot_port + 1)};
-  options.period_s = model.control_period_s;
-  options.home_q_rad = model.initial_state.q;
   options.connect_timeout_s = 10;
+  hw::load_bridge_device(options, model, trep::source_path("hw_bridge/device.yaml"));
+  options.device.robot = hw::emulated_robot_endpoint(domain);  // the launcher's ports for the domain
+  options.device.bridge = hw::emulated_bridge_endpoint(domain);
   trep::TempDir dir("trep_bench_bridge");
   trep::ChildProcess robot("trep_robot_emulator",
                            {(build_dir / "hw_bridge/trep_robot_emulator").string(), "--paced", "--port",
-                            std::to_string(robot_port), "--bridge", options.device.bridge.to_string(), "--duration", "600"},
+                            std::to_string(options.device.robot.port), "--bridge", options.device.bridge.to_string(), "--duration", "600"},
                            {}, dir.file("robot.out"), dir.file("robot.err"));
   hw::BridgeBackend bridge(options);
   using trep::plant::Status;

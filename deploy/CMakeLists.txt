@@ -3,7 +3,7 @@
 add_library(trep_deploy_lib STATIC src/launch_config.cpp src/supervisor.cpp)
 target_include_directories(trep_deploy_lib PUBLIC include)
 target_link_libraries(trep_deploy_lib PUBLIC trep_config trep_dds trep_controller_lib trep_trajectory_lib trep_trajectory_msg
-                      trep_plant_node)
+                      trep_plant_node trep_hw_protocol)
 
 add_subdirectory(experiment)
 

@@ -25,6 +25,7 @@
 #include "trep/components/process.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/hw_bridge/device_config.hpp"
 #include "trep/model/model.hpp"
 #include "trep/plant/plant_node.hpp"
 #include "trep/trajectory/plan_message.hpp"
@@ -34,9 +35,6 @@ namespace {
 
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
-
-// The emulated robot's UDP port is this + 4 * domain, the bridge's one more (below the ephemeral range).
-constexpr int kEmulatorPortBase = 31000;
 
 // The launcher's own view of the run. It reads only the diagnostics (they carry the state's base
 // deflection and the command's torque), so the graph pays one extra delivery per period, not three,
@@ -394,12 +392,12 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
     std::string robot = hw.robot, bind = hw.bind;
     if (hw.emulator) {
       // Ports from the domain: graphs on different domains (parallel tests) never share them.
-      const int robot_port = kEmulatorPortBase + 4 * config.domain_id;
-      robot = fmt::format("127.0.0.1:{}", robot_port);
-      bind = fmt::format("127.0.0.1:{}", robot_port + 1);
+      const hw_bridge::Endpoint robot_endpoint = hw_bridge::emulated_robot_endpoint(config.domain_id);
+      robot = robot_endpoint.to_string();
+      bind = hw_bridge::emulated_bridge_endpoint(config.domain_id).to_string();
       std::vector<std::string> emulator = {config.bin_dir + "/hw_bridge/trep_robot_emulator", "--model", config.model_file,
                                            "--device", hw.device_file, "--config", hw.emulator_config,
-                                           "--bridge", bind, "--port", std::to_string(robot_port), "--log",
+                                           "--bridge", bind, "--port", std::to_string(robot_endpoint.port), "--log",
                                            (std::filesystem::path(config.output_dir) / (run.name + "_emulator.csv")).string()};
       if (clock == "lockstep") emulator.insert(emulator.end(), {"--paced", "--paced-timeout", fmt::format("{}", hw.paced_timeout_s)});
       emulator.insert(emulator.end(), {"--rt-priority", std::to_string(config.rt_priority > 0 ? config.rt_priority + 1 : 0)});

@@ -10,6 +10,13 @@
 
 namespace trep::hw_bridge {
 
+void load_bridge_device(BridgeOptions& options, const model::TrepModel& model, const std::string& device_file) {
+  options.device = load_device_config(device_file, model.params.limits);
+  options.estimator = load_state_estimator_config(device_file);
+  options.period_s = model.control_period_s;
+  options.home_q_rad = model.initial_state.q;
+}
+
 using plant::Status;
 using namespace std::chrono_literals;
 

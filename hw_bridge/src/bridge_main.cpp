@@ -90,8 +90,7 @@ int main(int argc, char** argv) {
   return trep::run_main("trep_hw_bridge", common, [&] {
     const trep::model::TrepModel model = trep::model::load_model(common.model_path());
     trep::plant::finish_plant_node_flags(options, clock, model.control_period_s);
-    bridge.device = trep::hw_bridge::load_device_config(device_file, model.params.limits);
-    bridge.estimator = trep::hw_bridge::load_state_estimator_config(device_file);
+    trep::hw_bridge::load_bridge_device(bridge, model, device_file);
     auto endpoint = [](const char* flag, const std::string& text) {
       try {
         return trep::hw_bridge::parse_endpoint(text);
@@ -101,8 +100,6 @@ int main(int argc, char** argv) {
     };
     if (!robot.empty()) bridge.device.robot = endpoint("--robot", robot);
     if (!bind.empty()) bridge.device.bridge = endpoint("--bind", bind);
-    bridge.period_s = model.control_period_s;
-    bridge.home_q_rad = model.initial_state.q;
     trep::hw_bridge::BridgeBackend backend(bridge);
 
     // After every check, before the first DDS thread: they all inherit the policy.

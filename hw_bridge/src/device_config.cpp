@@ -141,4 +141,12 @@ DeviceConfig parse_device_config(const config::Node& root, const model::Limits& 
   return c;
 }
 
+Endpoint emulated_robot_endpoint(int domain_id) {
+  return Endpoint{0x7F000001, static_cast<std::uint16_t>(31000 + 4 * domain_id)};
+}
+
+Endpoint emulated_bridge_endpoint(int domain_id) {
+  return Endpoint{0x7F000001, static_cast<std::uint16_t>(emulated_robot_endpoint(domain_id).port + 1)};
+}
+
 }  // namespace trep::hw_bridge

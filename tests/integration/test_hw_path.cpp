@@ -16,6 +16,7 @@
 #include "../hw_bridge/emulator_bridge.hpp"
 #include "../support/programs.hpp"
 #include "trep/components/dds.hpp"
+#include "trep/hw_bridge/device_config.hpp"
 
 using namespace trep::test_support;
 using nlohmann::json;
@@ -37,7 +38,7 @@ constexpr int kDomainCtrlC = 92;
 constexpr int kWatchdogPeriods = 10;  // the bridge's (driver's) and the emulated robot's
 
 std::string endpoint(int port) { return "127.0.0.1:" + std::to_string(port); }
-int robot_port(int domain) { return 31000 + 4 * domain; }
+int robot_port(int domain) { return trep::hw_bridge::emulated_robot_endpoint(domain).port; }
 
 // trajectory, controller, emulator and bridge started by the test itself, so that it can kill or
 // stop any one of them; every file in a temp folder.

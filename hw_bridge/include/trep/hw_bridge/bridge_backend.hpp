@@ -37,6 +37,11 @@ struct BridgeOptions {
   double paced_receive_timeout_s = 5;            // a paced robot's silence limit (its steps take what they take)
 };
 
+// Fills `options` for `model`'s robot from its device YAML (addresses, scales, limits, the
+// estimator), at the model's control period, homing to its initial posture; the timeouts and the
+// settle stay as they are. Throws naming the file and key.
+void load_bridge_device(BridgeOptions& options, const model::TrepModel& model, const std::string& device_file);
+
 // What trep/bridge/status carries; copied out under a lock, so any thread may read it.
 struct BridgeStatusSnapshot {
   std::uint64_t version = 0;  // changes with every update

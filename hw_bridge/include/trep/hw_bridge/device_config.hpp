@@ -56,6 +56,11 @@ struct DeviceConfig {
   double gauge_range_m() const;
 };
 
+// Where the launcher puts a domain's emulated robot: its UDP port 31000 + 4 domain on loopback, the
+// bridge's one more (below the ephemeral range), so graphs on different domains never share them.
+Endpoint emulated_robot_endpoint(int domain_id);
+Endpoint emulated_bridge_endpoint(int domain_id);
+
 // Reads and validates the device YAML; limits not given come from `model_limits`.
 // Throws config::ConfigError naming the file and key.
 DeviceConfig load_device_config(const std::string& path, const model::Limits& model_limits);
