@@ -6,7 +6,8 @@
 //   - the lockstep scenario through trep_launch, without and with the logger, timed by the
 //     plant's own lifecycle reports (DDS source timestamps)
 //   - the MCAP writer and the recorder under a flood (their benches, as child processes)
-//   - 1 kHz real time of the sim plant beside cyclictest, quiet and with one core under stress-ng;
+//   - 1 kHz real time of the sim plant beside cyclictest, every law quiet and pivs with one core
+//     under stress-ng;
 //     the hardware bridge's real time through trep_bridge_bench
 //   - a sweep's throughput: four scenario runs through trep_launch one at a time and two at a time
 #include <sched.h>
@@ -14,6 +15,8 @@
 #include <trepPubSubTypes.h>
 #include <unistd.h>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -89,6 +92,8 @@ struct BenchOptions {
   double rt_seconds = 60;
   int rt_priority = 80;
   std::vector<std::string> only;
+  // The laws of the quiet real-time runs (pivs first: pivs_sr's friction is identified from it).
+  std::vector<std::string> rt_laws = {"pivs", "pinv", "pivs_velocity", "pinv_velocity", "scvs", "pivs_sr"};
   bool wants(const std::string& part) const {
     return only.empty() || std::find(only.begin(), only.end(), part) != only.end();
   }
@@ -942,18 +947,58 @@ std::map<std::string, pid_t> children_of(pid_t parent) {
   return children;
 }
 
-struct RealtimeRun {
+// One law's real-time run, from its log and metrics.
+struct RealtimeLaw {
   Stats jitter_us;  // |interval - period| between the plant's consecutive states (DDS source timestamps)
   std::uint64_t periods = 0, late_periods = 0;
   std::uint64_t late_in_first_second = 0;  // of late_periods: the start-up (the controller's first answers)
   double late_fraction = 0;
   std::optional<double> safe_stop_t_s;
+};
+
+struct RealtimeRun {
+  std::vector<std::pair<std::string, RealtimeLaw>> laws;  // in run order
   trep::bench::Percentiles cyclictest_us;
   json scheduling = json::object();
 };
 
+// A real-time run's figures from its log (every state's source timestamp and late-command count)
+// and its metrics.
+RealtimeLaw realtime_law_of(const std::string& log_file, const json& metrics, double period_s) {
+  // Each state's publication time and the plant's count of late commands so far, in seq order.
+  std::map<std::uint64_t, std::pair<std::int64_t, std::uint64_t>> states;
+  trep::PlantStatePubSubType state_type;
+  trep::PlantState state;
+  trep::mcap::read_file(log_file, [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
+    if (c.topic != trep::topics::kPlantState.name) return;
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
+    std::copy(m.data.begin(), m.data.end(), payload.data);
+    payload.length = static_cast<std::uint32_t>(m.data.size());
+    if (!state_type.deserialize(&payload, &state)) throw std::runtime_error(log_file + ": a state does not decode");
+    states[state.seq()] = {static_cast<std::int64_t>(m.publish_time_ns), state.late_commands()};
+  });
+  if (states.size() < 2) throw std::runtime_error(log_file + ": fewer than 2 states");
+  RealtimeLaw run;
+  std::vector<std::int64_t> published_ns;
+  for (const auto& [seq, s] : states) published_ns.push_back(s.first);
+  const auto after_1s = states.lower_bound(static_cast<std::uint64_t>(std::lround(1.0 / period_s)));
+  run.late_in_first_second = after_1s == states.end() ? states.rbegin()->second.second : after_1s->second.second;
+  std::vector<double> jitter_us;
+  jitter_us.reserve(published_ns.size());
+  for (std::size_t k = 1; k < published_ns.size(); ++k)
+    jitter_us.push_back(std::abs(static_cast<double>(published_ns[k] - published_ns[k - 1]) * 1e-3 - period_s * 1e6));
+  run.jitter_us = summarize(std::move(jitter_us));
+  run.periods = metrics.at("samples").get<std::uint64_t>();
+  run.late_periods = metrics.value("late_periods", std::uint64_t{0});
+  run.late_fraction = static_cast<double>(run.late_periods) / static_cast<double>(std::max<std::uint64_t>(run.periods, 1));
+  if (metrics.contains("safe_stop_t_s")) run.safe_stop_t_s = metrics.at("safe_stop_t_s").get<double>();
+  return run;
+}
+
+// The laws one after the other in one launcher run (pivs first: pivs_sr's friction is identified
+// from its log), each for `seconds`, with cyclictest over the whole launch.
 RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, double seconds,
-                              double period_s, int rt_priority, bool loaded) {
+                              double period_s, int rt_priority, bool loaded, const std::vector<std::string>& laws) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("realtime");
   trep::TempDir tmp("trep_bench_realtime");
@@ -963,19 +1008,25 @@ RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOpt
   std::ofstream(tmp.file("deploy.yaml"))
       << "model: model/trep_r.yaml\nqos: " << dds.qos_file << "\nclock: realtime\nrt_priority: " << rt_priority
       << "\nplant: sim\noutput_dir: " << tmp.path() << "\ntrajectory: {plan: " << tmp.file("plan.yaml")
-      << "}\nlogger: {enabled: true}\nplots: false\nrun_timeout_s: " << plan.duration_s * 3 + 60
-      << "\nruns:\n  - law: pivs\n    allow_safe_stop: true\n";
+      << "}\nlogger: {enabled: true}\nplots: false\nrun_timeout_s: " << plan.duration_s * 3 + 60 << "\nruns:\n";
+  for (const std::string& law : laws) {
+    std::ofstream(tmp.file("deploy.yaml"), std::ios::app)
+        << "  - law: " << law << "\n    allow_safe_stop: true\n" << (law == "pivs_sr" ? "    friction: identified\n" : "");
+  }
+  if (std::find(laws.begin(), laws.end(), "pivs_sr") != laws.end())
+    std::ofstream(tmp.file("deploy.yaml"), std::ios::app) << "friction_identification: {from_run: pivs}\n";
+  const double launch_s = static_cast<double>(laws.size()) * (plan.duration_s + 10);
   std::optional<trep::ChildProcess> stress;
   if (loaded) {
     if (access("/usr/bin/stress-ng", X_OK) != 0) throw std::runtime_error("stress-ng is not installed (scripts/setup.sh)");
     stress.emplace("stress-ng",
                    std::vector<std::string>{"/usr/bin/stress-ng", "--cpu", "1", "--timeout",
-                                            std::to_string(static_cast<int>(plan.duration_s * 3 + 60)) + "s", "--quiet"},
+                                            std::to_string(static_cast<int>(launch_s * 3 + 60)) + "s", "--quiet"},
                    trep::ChildProcess::Env{}, tmp.file("stress.out"), tmp.file("stress.err"));
   }
   if (access(trep::bench::kCyclictest, X_OK) != 0) throw std::runtime_error("cyclictest is not installed (rt-tests, scripts/setup.sh)");
   trep::ChildProcess cyclictest("cyclictest",
-                                trep::bench::cyclictest_argv(static_cast<long>(plan.duration_s * 1000), tmp.file("cyclictest.txt")),
+                                trep::bench::cyclictest_argv(static_cast<long>(launch_s * 1000), tmp.file("cyclictest.txt")),
                                 {}, tmp.file("cyclictest.out"), tmp.file("cyclictest.err"));
   trep::ChildProcess launch("trep_launch",
                             {(build_dir / "deploy/trep_launch").string(), "--config", tmp.file("deploy.yaml"), "--bin-dir",
@@ -985,7 +1036,7 @@ RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOpt
   RealtimeRun run;
   // The scheduling is read once the loop runs (the plant sets it before its first DDS thread).
   std::optional<Clock::time_point> plant_seen;
-  const auto deadline = Clock::now() + std::chrono::seconds(static_cast<long>(plan.duration_s * 3 + 120));
+  const auto deadline = Clock::now() + std::chrono::seconds(static_cast<long>(launch_s * 3 + 120));
   std::optional<int> status;
   while (!(status = launch.poll())) {
     if (trep::Shutdown::wait_for(200ms)) {
@@ -1009,42 +1060,17 @@ RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOpt
   if (*status != 0)
     throw std::runtime_error("trep_launch failed (" + trep::ChildProcess::describe(*status) + "): " +
                              tail_lines(read_text(tmp.file("launch.err")), 4));
-  const std::optional<int> cyclic_status = cyclictest.wait_for(std::chrono::seconds(static_cast<long>(plan.duration_s + 60)));
+  // cyclictest's loop count is the launch's estimate: it is stopped with the launch (on SIGTERM it
+  // still writes its histogram).
+  cyclictest.stop(3000ms);
   if (stress) stress->stop(3000ms);
-  const std::optional<trep::bench::Percentiles> cyclic =
-      cyclic_status ? trep::bench::read_cyclictest_histogram(tmp.file("cyclictest.txt")) : std::nullopt;
+  const std::optional<trep::bench::Percentiles> cyclic = trep::bench::read_cyclictest_histogram(tmp.file("cyclictest.txt"));
   if (!cyclic)
     throw std::runtime_error("no cyclictest histogram: " + tail_lines(read_text(tmp.file("cyclictest.err")), 2));
   run.cyclictest_us = *cyclic;
 
-  // Each state's publication time and the plant's count of late commands so far, in seq order.
-  std::map<std::uint64_t, std::pair<std::int64_t, std::uint64_t>> states;
-  trep::PlantStatePubSubType state_type;
-  trep::PlantState state;
-  trep::mcap::read_file(tmp.file("pivs.mcap"), [&](const trep::mcap::Channel& c, const trep::mcap::Message& m) {
-    if (c.topic != trep::topics::kPlantState.name) return;
-    eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(m.data.size()));
-    std::copy(m.data.begin(), m.data.end(), payload.data);
-    payload.length = static_cast<std::uint32_t>(m.data.size());
-    if (!state_type.deserialize(&payload, &state)) throw std::runtime_error("a state in the run's log does not decode");
-    states[state.seq()] = {static_cast<std::int64_t>(m.publish_time_ns), state.late_commands()};
-  });
-  if (states.size() < 2) throw std::runtime_error("the run's log has fewer than 2 states");
-  std::vector<std::int64_t> published_ns;
-  for (const auto& [seq, s] : states) published_ns.push_back(s.first);
-  const auto after_1s = states.lower_bound(static_cast<std::uint64_t>(std::lround(1.0 / period_s)));
-  run.late_in_first_second = after_1s == states.end() ? states.rbegin()->second.second : after_1s->second.second;
-  std::vector<double> jitter_us;
-  jitter_us.reserve(published_ns.size());
-  for (std::size_t k = 1; k < published_ns.size(); ++k)
-    jitter_us.push_back(std::abs(static_cast<double>(published_ns[k] - published_ns[k - 1]) * 1e-3 - period_s * 1e6));
-  run.jitter_us = summarize(std::move(jitter_us));
-
-  const json metrics = read_json(tmp.file("metrics.json")).at("pivs");
-  run.periods = metrics.at("samples").get<std::uint64_t>();
-  run.late_periods = metrics.value("late_periods", std::uint64_t{0});
-  run.late_fraction = static_cast<double>(run.late_periods) / static_cast<double>(std::max<std::uint64_t>(run.periods, 1));
-  if (metrics.contains("safe_stop_t_s")) run.safe_stop_t_s = metrics.at("safe_stop_t_s").get<double>();
+  const json metrics = read_json(tmp.file("metrics.json"));
+  for (const std::string& law : laws) run.laws.emplace_back(law, realtime_law_of(tmp.file(law + ".mcap"), metrics.at(law), period_s));
   return run;
 }
 
@@ -1461,33 +1487,45 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   if (options.wants("realtime")) {
     for (const bool loaded : {false, true}) {
       const char* key = loaded ? "one_core_loaded" : "quiet";
+      // Quiet: every law (issue 12's target holds for each); loaded: pivs, to show the degradation.
+      const std::vector<std::string> laws = loaded ? std::vector<std::string>{"pivs"} : options.rt_laws;
       measured(figures, {"rt_jitter_us", key}, Target::none(), [&] {
-        progress(std::string("real time: sim plant at 1 kHz for ") + number_text(options.rt_seconds) + " s beside cyclictest, " +
-                 (loaded ? "one core loaded by stress-ng" : "quiet"));
-        const RealtimeRun run =
-            run_realtime_once(build_dir, domain(3), options.rt_seconds, model.control_period_s, options.rt_priority, loaded);
+        progress(std::string("real time: sim plant at 1 kHz for ") + number_text(options.rt_seconds) + " s per law (" +
+                 fmt::format("{}", fmt::join(laws, ", ")) + ") beside cyclictest, " + (loaded ? "one core loaded by stress-ng" : "quiet"));
+        const RealtimeRun run = run_realtime_once(build_dir, domain(3), options.rt_seconds, model.control_period_s,
+                                                  options.rt_priority, loaded, laws);
         auto one = [](double v) { return Spread{1, v, v, v}; };
-        const std::vector<std::pair<std::string, Spread>> jitter = {
-            {"p50", one(run.jitter_us.median)}, {"p99", one(run.jitter_us.p99)}, {"max", one(run.jitter_us.max)}};
         const std::string where = loaded ? "; with `stress-ng --cpu 1` beside it"
                                          : "; no stress-ng (the machine's own load: machine.load_average_*)";
-        figures["rt_jitter_us"][key] = stats_figure(
-            jitter, "us", true,
-            loaded ? Target::none() : Target::at_most(2 * run.cyclictest_us.p99, "2x cyclictest's p99 in the same run, issue 12"),
-            "p99",
-            "|interval - period| between the sim plant's consecutive states (source timestamps in the logger's log), pivs, " +
-                std::to_string(run.periods) + " periods" + where);
-        figures["rt_late_fraction"][key] = scalar_figure(
-            one(run.late_fraction), "", true,
-            loaded ? Target::none() : Target::at_most(0.005, "0.5 % with SCHED_FIFO, issue 12"),
-            "periods that held the previous command (metrics.json late_periods " + std::to_string(run.late_periods) +
-                " / " + std::to_string(run.periods) + "; " + std::to_string(run.late_in_first_second) +
-                " of them in the first second)" + where +
-                (run.safe_stop_t_s ? "; the plant's safe stop latched at t = " + number_text(*run.safe_stop_t_s) + " s" : ""));
+        const Target jitter_target =
+            loaded ? Target::none() : Target::at_most(2 * run.cyclictest_us.p99, "2x cyclictest's p99 in the same run, issue 12");
+        const Target late_target = loaded ? Target::none() : Target::at_most(0.005, "0.5 % with SCHED_FIFO for every law, issue 12");
+        auto jitter_figure = [&](const std::string& law, const RealtimeLaw& r) {
+          return stats_figure({{"p50", one(r.jitter_us.median)}, {"p99", one(r.jitter_us.p99)}, {"max", one(r.jitter_us.max)}},
+                              "us", true, jitter_target, "p99",
+                              "|interval - period| between the sim plant's consecutive states (source timestamps in the "
+                              "logger's log), " + law + ", " + std::to_string(r.periods) + " periods" + where);
+        };
+        auto late_figure = [&](const RealtimeLaw& r) {
+          return scalar_figure(
+              one(r.late_fraction), "", true, late_target,
+              "periods that held the previous command (metrics.json late_periods " + std::to_string(r.late_periods) + " / " +
+                  std::to_string(r.periods) + "; " + std::to_string(r.late_in_first_second) + " of them in the first second)" +
+                  where + (r.safe_stop_t_s ? "; the plant's safe stop latched at t = " + number_text(*r.safe_stop_t_s) + " s" : ""));
+        };
+        // The headline figures are the first law's (pivs), as before the per-law runs.
+        figures["rt_jitter_us"][key] = jitter_figure(run.laws.front().first, run.laws.front().second);
+        figures["rt_late_fraction"][key] = late_figure(run.laws.front().second);
+        if (!loaded) {
+          for (const auto& [law, r] : run.laws) {
+            figures["rt_jitter_us_by_law"][law] = jitter_figure(law, r);
+            figures["rt_late_fraction_by_law"][law] = late_figure(r);
+          }
+        }
         figures["cyclictest_us"][key] = stats_figure(
             {{"p50", one(run.cyclictest_us.p50)}, {"p99", one(run.cyclictest_us.p99)}, {"max", one(run.cyclictest_us.max)}},
             "us", std::nullopt, Target::none(), "p99",
-            "cyclictest -p 90 -m -i 1000 wake-up latency, over the same run" + where);
+            "cyclictest -p 90 -m -i 1000 wake-up latency, over the same runs" + where);
         figures["rt_scheduling"][key] = run.scheduling;
       });
     }
@@ -1715,6 +1753,10 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--law-calls", options.law_calls, "timed calls of each law (default 1000000, --quick 200000)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--rt-laws", options.rt_laws,
+                 "laws of the quiet real-time runs, each --rt-seconds long (default: all six; pivs must be first)")
+      ->check(CLI::IsMember({"pivs", "pinv", "pivs_velocity", "pinv_velocity", "scvs", "pivs_sr"}))
+      ->delimiter(',');
   app.add_option("--rt-priority", options.rt_priority,
                  "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
@@ -1748,5 +1790,9 @@ int main(int argc, char** argv) {
   }
   if (repetitions) options.repetitions = *repetitions;
   if (rt_seconds) options.rt_seconds = *rt_seconds;
+  if (options.rt_laws.empty() || options.rt_laws.front() != "pivs") {
+    std::fprintf(stderr, "trep_bench: error: --rt-laws: pivs must come first (the headline figures and pivs_sr's friction come from it)\n");
+    return 2;
+  }
   return trep::run_main("trep_bench", common, [&] { return run_bench(options, common); });
 }

@@ -29,6 +29,17 @@
           <discovery_config>
             <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
           </discovery_config>
+          <!-- Discovery over UDP on 127.0.0.1, data over shared memory. Fast DDS 2.9.1's SHM
+               listener never gets past a message whose sender's segment is already gone (the
+               sender exited; fixed upstream later): a participant that joins while another leaves
+               got the leaver's goodbye first and its discovery port went deaf. Ports unset: the
+               well-known ones of the domain and participant. -->
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <metatrafficMulticastLocatorList>
+            <locator><udpv4><address>239.255.0.1</address></udpv4></locator>
+          </metatrafficMulticastLocatorList>
         </builtin>
         <userTransports>
           <transport_id>trep_shm</transport_id>

@@ -191,32 +191,44 @@ void load_profiles(const std::string& qos_file) {
 
 }  // namespace
 
-// Names of the discovered participants, by GUID prefix.
+// Names and graphs of the discovered participants, by GUID prefix.
 class Participant::Discovery : public fdds::DomainParticipantListener {
  public:
+  explicit Discovery(std::string graph) : graph_(std::move(graph)) {}
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     std::lock_guard<std::mutex> lock(mutex_);
     const auto& prefix = info.info.m_guid.guidPrefix;
     if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
-      names_[prefix] = info.info.m_participantName.to_string();
+      Peer peer{info.info.m_participantName.to_string(), ""};
+      for (auto it = info.info.m_properties.begin(); it != info.info.m_properties.end(); ++it)
+        if (it->first() == kGraphProperty) peer.graph = it->second();
+      peers_[prefix] = peer;
     } else {
-      names_.erase(prefix);
+      peers_.erase(prefix);
     }
   }
-  bool has(const std::string& name) const {
+  // Participants of that name in this participant's graph: with two graphs on one domain, the
+  // other graph's namesake says nothing about ours.
+  int count_in_graph(const std::string& name) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return std::any_of(names_.begin(), names_.end(), [&](const auto& entry) { return entry.second == name; });
+    return static_cast<int>(std::count_if(peers_.begin(), peers_.end(), [&](const auto& entry) {
+      return entry.second.name == name && entry.second.graph == graph_;
+    }));
   }
   std::string name_of(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = names_.find(prefix);
-    return it == names_.end() ? std::string() : it->second;
+    const auto it = peers_.find(prefix);
+    return it == peers_.end() ? std::string() : it->second.name;
   }
 
  private:
+  struct Peer {
+    std::string name, graph;
+  };
+  const std::string graph_;
   mutable std::mutex mutex_;
-  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, Peer> peers_;
 };
 
 std::chrono::steady_clock::time_point exit_acknowledgment_deadline(std::chrono::milliseconds budget) {
@@ -228,7 +240,7 @@ std::string Participant::participant_name_of(const fdds::InstanceHandle_t& write
   return discovery_->name_of(eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix);
 }
 
-bool Participant::sees_participant(const std::string& name) const { return discovery_->has(name); }
+int Participant::participants_in_graph(const std::string& name) const { return discovery_->count_in_graph(name); }
 
 std::vector<std::string> Participant::participant_names_of(const std::vector<fdds::InstanceHandle_t>& endpoints) const {
   std::vector<std::string> names;
@@ -237,7 +249,7 @@ std::vector<std::string> Participant::participant_names_of(const std::vector<fdd
 }
 
 Participant::Participant(const std::string& name, const DdsOptions& options)
-    : name_(name), discovery_(std::make_unique<Discovery>()) {
+    : name_(name), discovery_(std::make_unique<Discovery>(options.graph)) {
   load_profiles(options.qos_file);
   auto* factory = DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;

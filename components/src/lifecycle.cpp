@@ -103,10 +103,14 @@ std::vector<std::string> GraphStatus::not_ready(const std::vector<std::string>& 
     if (!status) {
       const std::vector<std::string> writers = reader_.matched_participants();
       const bool writer_matched = std::find(writers.begin(), writers.end(), name) != writers.end();
+      const int discovered = participant_.participants_in_graph(name);
       out.push_back(name + " not seen" +
-                    (writer_matched                        ? std::string(" (its lifecycle writer matched, no status received)")
-                     : participant_.sees_participant(name) ? " (a participant named " + name + " discovered, no lifecycle writer of it matched)"
-                                                           : " (no participant named " + name + " discovered)"));
+                    (writer_matched  ? std::string(" (its lifecycle writer matched, no status received)")
+                     : discovered > 0 ? fmt::format(" ({} participant{} named {} of this graph discovered, no lifecycle "
+                                                    "writer of {} matched)",
+                                                    discovered, discovered == 1 ? "" : "s", name,
+                                                    discovered == 1 ? "it" : "them")
+                                      : " (no participant named " + name + " of this graph discovered)"));
     } else if (status->state() != LifecycleState::LIFECYCLE_READY && status->state() != LifecycleState::LIFECYCLE_RUNNING) {
       out.push_back(describe(*status));
     }

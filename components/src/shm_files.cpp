@@ -188,4 +188,27 @@ std::size_t remove_dead_ports(int domain) {
   return remove_files(dead);
 }
 
+std::vector<std::string> replaced_ports_mapped_here() {
+  std::set<std::string> names;
+  std::ifstream maps("/proc/self/maps");
+  const std::string prefix = kShmDir.string() + "/fastrtps_port", deleted = " (deleted)";
+  for (std::string line; std::getline(maps, line);) {
+    const std::size_t at = line.find(prefix);
+    if (at == std::string::npos || line.size() < deleted.size() ||
+        line.compare(line.size() - deleted.size(), deleted.size(), deleted) != 0)
+      continue;
+    names.insert(line.substr(at + kShmDir.string().size() + 1, line.size() - deleted.size() - at - kShmDir.string().size() - 1));
+  }
+  return {names.begin(), names.end()};
+}
+
+std::string replaced_ports_note() {
+  const std::vector<std::string> ports = replaced_ports_mapped_here();
+  if (ports.empty()) return "";
+  std::string list;
+  for (const std::string& p : ports) list += (list.empty() ? "" : ", ") + p;
+  return "; this process still maps shared-memory ports that were removed and re-created (" + list +
+         "): Fast DDS's port watchdog took a listener for frozen, so what goes through them is lost";
+}
+
 }  // namespace trep

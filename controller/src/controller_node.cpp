@@ -14,6 +14,7 @@
 #include "trep/components/convert.hpp"
 #include "trep/components/exit_guard.hpp"
 #include "trep/components/lifecycle.hpp"
+#include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/trajectory/plan_message.hpp"
 
@@ -219,7 +220,8 @@ int ControllerNode::run_answering() {
                                          impl.command_writer.matched(), impl.options.command_readers,
                                          impl.diagnostics_writer.matched(), impl.options.diagnostics_readers,
                                          impl.options.start_timeout_s,
-                                         absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))));
+                                         (absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))) +
+                                             replaced_ports_note()));
   }
   {
     std::lock_guard<std::mutex> lock(impl.mutex);

@@ -267,7 +267,7 @@ class Graph {
       if (row.may_finish && safe_stop_ok) return true;
       throw std::runtime_error(fmt::format("{} failed: {}", where, lifecycle::describe(*status)));
     }
-    if (!participant_.sees_participant(row.participant))
+    if (participant_.participants_in_graph(row.participant) == 0)
       throw std::runtime_error(fmt::format("{} lost: its participant left the domain; last reported {}", where,
                                            lifecycle::describe(*status)));
     return false;
@@ -452,8 +452,9 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
       config.start_timeout_s,
       [&] {
         const std::vector<std::string> waiting = graph.not_ready();
-        return waiting.empty() ? std::string("the launcher's readers to match")
-                               : fmt::format("the graph to be ready: {}", fmt::join(waiting, "; "));
+        return (waiting.empty() ? std::string("the launcher's readers to match")
+                                : fmt::format("the graph to be ready: {}", fmt::join(waiting, "; "))) +
+               replaced_ports_note();
       },
       [&] {
         graph.check();

@@ -4,9 +4,11 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -75,4 +77,25 @@ TEST(ShmFiles, KeepsALockedSegmentAnOpenOneAndAFreshOne) {
   EXPECT_TRUE(locked.exists());
   EXPECT_TRUE(open.exists());
   EXPECT_TRUE(fresh.exists());
+}
+
+// A port Fast DDS replaced (its file removed while this process maps it) is named; until then not.
+TEST(ShmFiles, NamesAPortThatWasReplacedUnderItsMapping) {
+  const std::string name = "fastrtps_port_ztest" + std::to_string(getpid());
+  const std::string path = "/dev/shm/" + name;
+  const int fd = open(path.c_str(), O_CREAT | O_RDWR, 0600);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(ftruncate(fd, 4096), 0);
+  void* mapped = mmap(nullptr, 4096, PROT_READ, MAP_SHARED, fd, 0);
+  close(fd);
+  ASSERT_NE(mapped, MAP_FAILED);
+  const std::vector<std::string> in_place = trep::replaced_ports_mapped_here();
+  EXPECT_EQ(std::count(in_place.begin(), in_place.end(), name), 0) << "a port still in place is not replaced";
+  EXPECT_EQ(trep::replaced_ports_note(), "");
+  ASSERT_EQ(unlink(path.c_str()), 0);
+  const std::vector<std::string> replaced = trep::replaced_ports_mapped_here();
+  EXPECT_EQ(std::count(replaced.begin(), replaced.end(), name), 1);
+  EXPECT_NE(trep::replaced_ports_note().find(name), std::string::npos);
+  munmap(mapped, 4096);
+  EXPECT_EQ(trep::replaced_ports_note(), "");
 }

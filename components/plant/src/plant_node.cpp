@@ -17,6 +17,7 @@
 #include "trep/components/lifecycle.hpp"
 #include "trep/components/exit_guard.hpp"
 #include "trep/components/realtime.hpp"
+#include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 
 namespace trep::plant {
@@ -209,7 +210,8 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
     throw std::runtime_error(fmt::format("{} of {} expected readers of {} and {} writers of {} matched within {} s{}",
                                          state_writer.matched(), options.expect_state_readers, dds::kPlantStateTopic,
                                          command_reader.matched(), dds::kCommandTopic, options.start_timeout_s,
-                                         absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))));
+                                         (absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))) +
+                                             replaced_ports_note()));
   }
   // Deactivated on every way out from here, a failed activation included (a robot stopped
   // mid-homing gets its stop, not its last homing rate).

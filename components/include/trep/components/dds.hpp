@@ -110,8 +110,9 @@ class Participant {
   // "" if that participant is unknown (not discovered, or gone).
   std::string participant_name_of(const eprosima::fastdds::dds::InstanceHandle_t& writer) const;
   std::vector<std::string> participant_names_of(const std::vector<eprosima::fastdds::dds::InstanceHandle_t>& endpoints) const;
-  // Whether a participant named `name` is discovered now (it has not left, and its lease holds).
-  bool sees_participant(const std::string& name) const;
+  // How many participants named `name` of this participant's graph are discovered now (not left,
+  // lease holding).
+  int participants_in_graph(const std::string& name) const;
 
  private:
   class Discovery;

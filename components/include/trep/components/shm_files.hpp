@@ -37,4 +37,11 @@ std::size_t remove_zombie_segments();
 // how many files were removed.
 std::size_t remove_dead_ports(int domain);
 
+// Names of the SHM ports this process has mapped although their file was removed: Fast DDS's port
+// watchdog marked the port broken (a listener seemed frozen for its healthy-check time) and a later
+// participant replaced it, so what goes through the old mapping is lost. Empty when all is well.
+std::vector<std::string> replaced_ports_mapped_here();
+// "" or a sentence for a discovery timeout's message that names those ports.
+std::string replaced_ports_note();
+
 }  // namespace trep
