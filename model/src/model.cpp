@@ -47,6 +47,14 @@ Vec2 tip_position(const ModelParams& p, double base_x_m, const Vec3& q) {
   return tip;
 }
 
+std::array<Vec2, 4> joint_positions(const ModelParams& p, double base_x_m, const Vec3& q) {
+  const Vec3 theta = absolute_angles(q);
+  std::array<Vec2, 4> points;
+  points[0] = Vec2(base_x_m, 0.0);
+  for (int j = 0; j < 3; ++j) points[j + 1] = points[j] + p.links[j].length_m * unit(theta[j]);
+  return points;
+}
+
 Mat23 tip_jacobian(const ModelParams& p, const Vec3& q) {
   const Vec3 theta = absolute_angles(q);
   Mat23 J = Mat23::Zero();

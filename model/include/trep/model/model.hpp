@@ -152,6 +152,9 @@ struct TipKinematics {
 
 Vec3 absolute_angles(const Vec3& q);
 Vec2 tip_position(const ModelParams& p, double base_x_m, const Vec3& q);
+// The joints and the tip in the inertial frame: [0] joint 1 on the cart (x_b, 0), [1] joint 2,
+// [2] joint 3, [3] the tip (= tip_position). Link j runs from [j] to [j+1] at absolute_angles(q)[j].
+std::array<Vec2, 4> joint_positions(const ModelParams& p, double base_x_m, const Vec3& q);
 Mat23 tip_jacobian(const ModelParams& p, const Vec3& q);
 void compute_tip_kinematics(const ModelParams& p, const RobotState& s, TipKinematics& out);
 // Inertial tip velocity [x_b', 0] + J q'.
