@@ -20,7 +20,43 @@ target_link_libraries(trep_idl PUBLIC fastrtps fastcdr)
 target_compile_options(trep_idl PRIVATE -w)
 set_target_properties(trep_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# The IDL text itself, embedded for the logger: it is the MCAP schema of every recorded topic.
+# Foxglove's scene schemas (idl/foxglove/, one file per type as @foxglove/schemas generates them,
+# each #including what it uses). Concatenated in dependency order without the #include lines into
+# one self-contained file: the MCAP schema / live-view schema of foxglove::SceneUpdate (Foxglove's
+# omgidl parser resolves no #include) and one fastddsgen call for the type support.
+# -cs: fastddsgen 2.3.0 otherwise rejects a member named as its type in another case (Pose pose).
+set(FOXGLOVE_IDL_TYPES Time Duration Vector3 Quaternion Pose Color KeyValuePair Point3
+    SceneEntityDeletionType SceneEntityDeletion ArrowPrimitive CubePrimitive SpherePrimitive
+    CylinderPrimitive LineType LinePrimitive TriangleListPrimitive TextPrimitive ModelPrimitive
+    SceneEntity SceneUpdate)
+set(FOXGLOVE_IDL_TEXT "")
+foreach(type ${FOXGLOVE_IDL_TYPES})
+  set(file ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/${type}.idl)
+  file(READ ${file} text)
+  string(REGEX REPLACE "#include [^\n]*\n" "" text "${text}")
+  string(APPEND FOXGLOVE_IDL_TEXT "${text}")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})
+endforeach()
+set(foxglove_idl ${CMAKE_CURRENT_BINARY_DIR}/foxglove.idl)
+file(WRITE ${foxglove_idl}.tmp "${FOXGLOVE_IDL_TEXT}")
+configure_file(${foxglove_idl}.tmp ${foxglove_idl} COPYONLY)  # touched only when it changes
+set(fox_sources ${gen_dir}/foxglove.cxx ${gen_dir}/foxglovePubSubTypes.cxx ${gen_dir}/foxgloveTypeObject.cxx)
+set(fox_headers ${gen_dir}/foxglove.h ${gen_dir}/foxglovePubSubTypes.h ${gen_dir}/foxgloveTypeObject.h)
+add_custom_command(
+  OUTPUT ${fox_sources} ${fox_headers}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
+  COMMAND ${FASTDDSGEN} -cs -ppDisable -typeobject -replace -d ${gen_dir} ${foxglove_idl}
+  DEPENDS ${foxglove_idl}
+  COMMENT "fastddsgen: generating foxglove scene types"
+  VERBATIM)
+add_library(trep_foxglove_idl STATIC ${fox_sources})
+target_include_directories(trep_foxglove_idl PUBLIC ${gen_dir})
+target_link_libraries(trep_foxglove_idl PUBLIC fastrtps fastcdr)
+target_compile_options(trep_foxglove_idl PRIVATE -w)
+set_target_properties(trep_foxglove_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The IDL text itself, embedded for the logger and the live view: the MCAP schema of every topic
+# (trep.idl for the trep types, the concatenated foxglove.idl for foxglove::SceneUpdate).
 file(READ ${TREP_IDL_FILES} TREP_IDL_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${TREP_IDL_FILES})
 configure_file(idl_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp @ONLY)
