@@ -264,6 +264,9 @@ TEST(IdlTypes, BadIdlIsAOneLineErrorNamingTheProblem) {
             "m::S.u: union m::U is not supported");
   EXPECT_EQ(idl_error("module m { struct S { long double x; }; };", "m::S"), "m::S.x: long double is not supported");
   EXPECT_EQ(idl_error("module m { struct S { wchar w; }; };", "m::S"), "m::S.w: wchar is not supported");
+  EXPECT_EQ(idl_error("module m { struct S { int8 i; }; };", "m::S"), "m::S.i: int8 is not supported");
+  // uint8 is one unsigned byte, as octet (Foxglove's schemas: sequence<uint8> data).
+  EXPECT_EQ(type_from_idl("module m { struct S { uint8 b; sequence<uint8> d; }; };", "m::S")->get_members_count(), 2u);
   EXPECT_EQ(idl_error("module m { struct S { @optional double x; }; };", "m::S"),
             "m::S.x: @optional and @external members are not supported");
   EXPECT_EQ(idl_error("module m { @mutable struct S { double x; }; };", "m::S"),

@@ -97,7 +97,7 @@ enum trep_idl_base trep_idl_base_of(const void* base_type) {
   switch (idl_type(base_type)) {
     case IDL_BOOL: return TREP_IDL_BOOL;
     case IDL_CHAR: return TREP_IDL_CHAR;
-    case IDL_OCTET: return TREP_IDL_OCTET;
+    case IDL_OCTET: case IDL_UINT8: return TREP_IDL_OCTET;  /* one unsigned byte either way (Foxglove's sequence<uint8>) */
     case IDL_SHORT: case IDL_INT16: return TREP_IDL_INT16;
     case IDL_USHORT: case IDL_UINT16: return TREP_IDL_UINT16;
     case IDL_LONG: case IDL_INT32: return TREP_IDL_INT32;

@@ -36,7 +36,7 @@ enum trep_idl_base {
   TREP_IDL_UINT64,
   TREP_IDL_FLOAT,
   TREP_IDL_DOUBLE,
-  TREP_IDL_UNSUPPORTED_BASE /* int8, uint8, wchar, long double, any */
+  TREP_IDL_UNSUPPORTED_BASE /* int8, wchar, long double, any */
 };
 
 /* Parses `text` (no preprocessor: #include and #define are errors); returns 0 or the library's

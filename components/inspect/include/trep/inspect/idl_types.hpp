@@ -4,7 +4,7 @@
 // IDL change still decodes as what it recorded.
 //
 // Supported: modules (scoped names trep::X), final structures, enums, typedefs, the integer and
-// floating-point types, boolean, char, octet, strings, sequences and arrays of any of these, and
+// floating-point types, boolean, char, octet (and uint8, read as octet: the same byte on the wire), strings, sequences and arrays of any of these, and
 // structures nested in structures. Anything else (unions, bitmasks, inheritance, @optional,
 // appendable or mutable types, wide characters, long double, int8) is an error naming the construct.
 #include <fastrtps/types/DynamicTypePtr.h>
