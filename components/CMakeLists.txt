@@ -5,6 +5,6 @@ target_compile_definitions(trep_config PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DI
 target_link_libraries(trep_config PUBLIC yaml-cpp fmt::fmt spdlog::spdlog Threads::Threads CLI11::CLI11)
 
 add_library(trep_dds STATIC src/dds.cpp src/topics.cpp src/convert.cpp src/app.cpp src/lifecycle.cpp src/security.cpp)
-target_link_libraries(trep_dds PUBLIC trep_config trep_model trep_idl fastrtps fastcdr CLI11::CLI11 PRIVATE OpenSSL::Crypto)
+target_link_libraries(trep_dds PUBLIC trep_config trep_model trep_idl trep_foxglove_idl fastrtps fastcdr CLI11::CLI11 PRIVATE OpenSSL::Crypto)
 add_subdirectory(plant)
 add_subdirectory(inspect)

@@ -5,4 +5,4 @@ find_package(CycloneDDS CONFIG REQUIRED)  # cyclonedds-dev: the target CycloneDD
 add_library(trep_inspect STATIC src/raw_type.cpp src/decode.cpp src/cdr_value.cpp src/payload.cpp src/idl_types.cpp src/idl_tree.c
             src/sample_converter.cpp)
 target_include_directories(trep_inspect PUBLIC include)
-target_link_libraries(trep_inspect PUBLIC trep_idl fastrtps fastcdr PRIVATE CycloneDDS::idl yaml-cpp fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(trep_inspect PUBLIC trep_idl trep_foxglove_idl fastrtps fastcdr PRIVATE CycloneDDS::idl yaml-cpp fmt::fmt nlohmann_json::nlohmann_json)

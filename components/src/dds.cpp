@@ -9,6 +9,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <foxgloveTypeObject.h>
 #include <trepTypeObject.h>
 
 #include <algorithm>
@@ -187,6 +188,7 @@ void load_profiles(const std::string& qos_file) {
     fdds::Log::SetVerbosity(fdds::Log::Warning);
   // Type information is announced only if registered before the first writer exists.
   registertrepTypes();
+  registerfoxgloveTypes();
 }
 
 }  // namespace

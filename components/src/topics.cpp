@@ -1,5 +1,6 @@
 #include "trep/components/topics.hpp"
 
+#include <foxglovePubSubTypes.h>
 #include <trepPubSubTypes.h>
 
 #include <algorithm>
@@ -15,11 +16,12 @@ eprosima::fastdds::dds::TopicDataType* make_base_estimate() { return new BaseEst
 eprosima::fastdds::dds::TopicDataType* make_bridge_status() { return new BridgeStatusPubSubType(); }
 eprosima::fastdds::dds::TopicDataType* make_estop() { return new EStopPubSubType(); }
 eprosima::fastdds::dds::TopicDataType* make_process_status() { return new ProcessStatusPubSubType(); }
+eprosima::fastdds::dds::TopicDataType* make_scene_update() { return new foxglove::SceneUpdatePubSubType(); }
 }  // namespace detail
 
 const std::vector<const Topic*>& all() {
   static const std::vector<const Topic*> topics = {&kPlantState,   &kCommand,       &kDiagnostics, &kTrajectory,
-                                                   &kBaseEstimate, &kBridgeStatus, &kBridgeEstop, &kLifecycle};
+                                                   &kBaseEstimate, &kBridgeStatus, &kBridgeEstop, &kLifecycle,    &kScene};
   return topics;
 }
 

@@ -26,6 +26,7 @@
 #include "trep/idl/idl_text.hpp"
 #include "trep/components/topics.hpp"
 #include "trep/inspect/raw_type.hpp"
+#include "foxgloveTypeObject.h"
 #include "trepTypeObject.h"
 
 namespace trep::logger {
@@ -58,22 +59,44 @@ std::map<std::string, std::string> qos_metadata(const fdds::DataReaderQos& qos, 
           {"history", keep_all ? "KEEP_ALL" : fmt::format("KEEP_LAST {}", qos.history().depth)}};
 }
 
-// The plant's clock as the samples carry it: the per-period types start {u64 seq, double
-// stamp_s}, which little-endian CDR puts at payload bytes 12..19 (after the 4-byte header).
+// Where a type carries the plant time. The per-period types start {u64 seq, double stamp_s}, which
+// little-endian CDR puts at payload bytes 12..19 (after the 4-byte header). trep_scene's
+// foxglove::SceneUpdate starts {sequence deletions, sequence entities, ...}: with no deletions
+// (bytes 4..7 zero) and an entity (8..11 non-zero), the first entity's Time {u32 sec, u32 nsec},
+// the state's stamp_s, is at bytes 12..19.
+enum class Stamped { No, SeqStamp, SceneEntity };
+
+Stamped stamp_layout(const std::string& type_name) {
+  if (type_name == topics::kPlantState.type_name || type_name == topics::kCommand.type_name ||
+      type_name == topics::kDiagnostics.type_name || type_name == topics::kBaseEstimate.type_name)
+    return Stamped::SeqStamp;
+  return type_name == topics::kScene.type_name ? Stamped::SceneEntity : Stamped::No;
+}
+
+// The plant's clock as the samples carry it.
 class SimClock {
  public:
   // Called under the writer mutex.
-  std::uint64_t log_time_ns(const std::vector<std::uint8_t>& payload, bool stamped) {
+  std::uint64_t log_time_ns(const std::vector<std::uint8_t>& payload, Stamped stamped) {
     constexpr std::size_t kStampAt = 4 + 8;
-    if (stamped && payload.size() >= kStampAt + 8 && payload[1] == 0x01) {
-      double stamp_s = 0;
+    if (stamped == Stamped::No || payload.size() < kStampAt + 8 || payload[1] != 0x01) return newest_ns_;
+    double stamp_s = 0;
+    if (stamped == Stamped::SeqStamp) {
       std::memcpy(&stamp_s, payload.data() + kStampAt, sizeof stamp_s);
-      // A garbage stamp (the fuzz sends some) keeps the clock where it is.
-      if (std::isfinite(stamp_s) && stamp_s >= 0 && stamp_s < 1e9) {
-        const auto ns = static_cast<std::uint64_t>(std::llround(stamp_s * 1e9));
-        newest_ns_ = std::max(newest_ns_, ns);
-        return ns;
-      }
+    } else {
+      std::uint32_t deletions = 0, entities = 0, sec = 0, nsec = 0;
+      std::memcpy(&deletions, payload.data() + 4, 4);
+      std::memcpy(&entities, payload.data() + 8, 4);
+      std::memcpy(&sec, payload.data() + kStampAt, 4);
+      std::memcpy(&nsec, payload.data() + kStampAt + 4, 4);
+      if (deletions != 0 || entities == 0 || nsec >= 1'000'000'000u) return newest_ns_;
+      stamp_s = sec + nsec * 1e-9;
+    }
+    // A garbage stamp (the fuzz sends some) keeps the clock where it is.
+    if (std::isfinite(stamp_s) && stamp_s >= 0 && stamp_s < 1e9) {
+      const auto ns = static_cast<std::uint64_t>(std::llround(stamp_s * 1e9));
+      newest_ns_ = std::max(newest_ns_, ns);
+      return ns;
     }
     return newest_ns_;
   }
@@ -88,9 +111,9 @@ class SimClock {
 class TopicRecorder : public fdds::DataReaderListener {
  public:
   // `latched`: its writers keep only their newest sample, so earlier ones are not missed but replaced.
-  // `sim_clock`: non-null for a log on the plant's clock; `stamped`: the type starts {seq, stamp_s}.
+  // `sim_clock`: non-null for a log on the plant's clock; `stamped`: where the type holds the plant time.
   TopicRecorder(std::string topic, bool latched, std::uint16_t channel, mcap::Writer& writer, std::mutex& writer_mutex,
-                SimClock* sim_clock, bool stamped)
+                SimClock* sim_clock, Stamped stamped)
       : topic_(std::move(topic)), latched_(latched), channel_(channel), writer_(writer), writer_mutex_(writer_mutex),
         sim_clock_(sim_clock), stamped_(stamped) {}
 
@@ -136,7 +159,7 @@ class TopicRecorder : public fdds::DataReaderListener {
   mcap::Writer& writer_;
   std::mutex& writer_mutex_;
   SimClock* const sim_clock_;
-  const bool stamped_;
+  const Stamped stamped_;
   RawSample sample_;
   std::uint32_t sequence_ = 0;  // MCAP sequence: per channel, from 0
   std::map<eprosima::fastrtps::rtps::GUID_t, std::uint64_t> last_sequence_;  // per writer
@@ -153,10 +176,11 @@ std::vector<TopicSpec> default_topics() {
 
 void validate_topics(const std::vector<TopicSpec>& topics) {
   registertrepTypes();
+  registerfoxgloveTypes();
   std::set<std::string> seen;
   for (const TopicSpec& t : topics) {
     if (eprosima::fastrtps::types::TypeObjectFactory::get_instance()->get_type_identifier(t.type_name, true) == nullptr)
-      throw std::invalid_argument(fmt::format("topic {}: type '{}' is not defined in idl/trep.idl", t.topic, t.type_name));
+      throw std::invalid_argument(fmt::format("topic {}: type '{}' is not defined in idl/trep.idl or idl/foxglove/", t.topic, t.type_name));
     if (!seen.insert(t.topic).second) throw std::invalid_argument(fmt::format("topic {} is listed twice", t.topic));
   }
 }
@@ -220,16 +244,14 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
     if (options.best_effort && t.qos_profile == dds::kStreamReaderProfile) t.qos_profile = dds::kStreamBestEffortReaderProfile;
     auto schema = schema_of_type.find(t.type_name);
     if (schema == schema_of_type.end())
-      schema = schema_of_type.emplace(t.type_name, writer.add_schema(t.type_name, "omgidl", idl::idl_text())).first;
+      schema = schema_of_type.emplace(t.type_name, writer.add_schema(t.type_name, "omgidl", idl::schema_text(t.type_name))).first;
     // The channel exists before its reader can deliver anything.
     const std::uint16_t channel = writer.add_channel(
         schema->second, t.topic, "cdr", qos_metadata(participant.reader_qos(t.qos_profile), t.type_name, t.qos_profile));
     const topics::Topic* known = topics::find(t.topic);
     const bool latched = known != nullptr && known->role == topics::Role::Latched;
-    const bool stamped = t.type_name == topics::kPlantState.type_name || t.type_name == topics::kCommand.type_name ||
-                         t.type_name == topics::kDiagnostics.type_name || t.type_name == topics::kBaseEstimate.type_name;
     recorders.push_back(std::make_unique<TopicRecorder>(t.topic, latched, channel, writer, writer_mutex,
-                                                        options.sim_clock ? &sim_clock : nullptr, stamped));
+                                                        options.sim_clock ? &sim_clock : nullptr, stamp_layout(t.type_name)));
     fdds::DataReader* reader = participant.create_reader(t.topic, fdds::TypeSupport(new RawPubSubType(t.type_name)),
                                                          t.qos_profile, recorders.back().get());
     readers.push_back(reader);

@@ -17,7 +17,7 @@ using namespace trep;
 
 TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
   std::set<std::string> names;
-  ASSERT_EQ(topics::all().size(), 8u);
+  ASSERT_EQ(topics::all().size(), 9u);
   for (const topics::Topic* t : topics::all()) {
     EXPECT_TRUE(names.insert(t->name).second) << t->name;
     EXPECT_EQ(std::string(t->name).rfind("trep/", 0), 0u) << t->name;
@@ -37,7 +37,10 @@ TEST(TopicCatalog, EveryTopicOnceWithItsCompiledTypeAndMatchingProfiles) {
   EXPECT_TRUE(topics::kCommand.moves_robot);
   EXPECT_TRUE(topics::kPlantState.moves_robot);
   EXPECT_FALSE(topics::kBridgeEstop.moves_robot);
-  EXPECT_STREQ(trep::dds::kPlantStateTopic, "trep/plant/state");  // the older names stay
+  EXPECT_STREQ(trep::dds::kPlantStateTopic, "trep/plant/state");
+  // Foxglove's own type on the wire, as its omgidl readers name it.
+  EXPECT_EQ(topics::find_by_type("foxglove::SceneUpdate"), &topics::kScene);
+  EXPECT_FALSE(topics::kScene.moves_robot);  // the older names stay
 }
 
 TEST(TopicCatalog, ReadersAndWritersByProcessName) {

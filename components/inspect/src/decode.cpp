@@ -9,6 +9,7 @@
 #include <fastrtps/types/TypeDescriptor.h>
 #include <fastrtps/types/TypeObjectFactory.h>
 #include <fmt/format.h>
+#include <foxgloveTypeObject.h>
 #include <trepTypeObject.h>
 #include <yaml-cpp/yaml.h>
 
@@ -349,13 +350,16 @@ void fill_struct(xt::DynamicData* data, const xt::DynamicType_ptr& type, const Y
 
 xt::DynamicType_ptr compiled_type(const std::string& type_name) {
   static std::once_flag registered;
-  std::call_once(registered, [] { registertrepTypes(); });
+  std::call_once(registered, [] {
+    registertrepTypes();
+    registerfoxgloveTypes();
+  });
   auto* factory = xt::TypeObjectFactory::get_instance();
   const xt::TypeIdentifier* id = factory->get_type_identifier(type_name, true);
   const xt::TypeObject* object = factory->get_type_object(type_name, true);
   if (id == nullptr || object == nullptr) return xt::DynamicType_ptr();
-  // Only the types of our IDL: the factory also holds what discovery added.
-  if (type_name.rfind("trep::", 0) != 0) return xt::DynamicType_ptr();
+  // Only the types of our IDL (trep.idl, idl/foxglove/): the factory also holds what discovery added.
+  if (type_name.rfind("trep::", 0) != 0 && type_name.rfind("foxglove::", 0) != 0) return xt::DynamicType_ptr();
   return factory->build_dynamic_type(type_name, id, object);
 }
 

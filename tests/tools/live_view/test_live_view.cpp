@@ -155,7 +155,17 @@ void expect_advertised_like_the_log(const json& client, int domain) {
     EXPECT_EQ(c.at("schemaEncoding"), "omgidl");
   }
   EXPECT_TRUE(state_channel);
-  EXPECT_EQ(client.at("channels").size(), 8u);
+  // trep_scene's channel: Foxglove's own type with its IDL (a client with --all parses every schema).
+  bool scene_channel = false;
+  for (const json& c : client.at("channels")) {
+    if (c.at("topic") != "trep/viz/scene") continue;
+    scene_channel = true;
+    EXPECT_EQ(c.at("schemaName"), "foxglove::SceneUpdate");
+    EXPECT_EQ(c.at("schemaEncoding"), "omgidl");
+    EXPECT_GT(c.at("schemaBytes").get<int>(), 10000);
+  }
+  EXPECT_TRUE(scene_channel);
+  EXPECT_EQ(client.at("channels").size(), 9u);
 }
 
 }  // namespace

@@ -12,7 +12,8 @@ using namespace trep::live_view;
 using nlohmann::json;
 
 TEST(LiveViewProtocol, AdvertisesEveryCatalogTopicWithItsIdlSchema) {
-  const std::vector<Channel> channels = catalog_channels("module trep { struct PlantState { double x; }; };");
+  const std::vector<Channel> channels =
+      catalog_channels([](const std::string& type) { return "schema of " + type; });
   ASSERT_EQ(channels.size(), trep::topics::all().size());
   const json advertise = json::parse(advertise_json(channels));
   EXPECT_EQ(advertise.at("op"), "advertise");
@@ -24,10 +25,12 @@ TEST(LiveViewProtocol, AdvertisesEveryCatalogTopicWithItsIdlSchema) {
     EXPECT_EQ(c.at("schemaName"), trep::topics::all()[i]->type_name);
     EXPECT_EQ(c.at("encoding"), "cdr");
     EXPECT_EQ(c.at("schemaEncoding"), "omgidl");
-    EXPECT_EQ(c.at("schema"), "module trep { struct PlantState { double x; }; };");
+    EXPECT_EQ(c.at("schema"), "schema of " + std::string(trep::topics::all()[i]->type_name));
+    EXPECT_EQ(channels[i].latched, trep::topics::all()[i]->role == trep::topics::Role::Latched) << c.at("topic");
   }
   EXPECT_FALSE(channels.front().latched);  // trep/plant/state streams
-  EXPECT_TRUE(channels.back().latched);    // trep/lifecycle
+  EXPECT_EQ(channels.back().topic, "trep/viz/scene");
+  EXPECT_FALSE(channels.back().latched);
 }
 
 TEST(LiveViewProtocol, MessageDataFrameIsOpcodeSubscriptionTimestampPayloadLittleEndian) {

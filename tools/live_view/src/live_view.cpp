@@ -52,7 +52,7 @@ class ChannelForwarder : public fdds::DataReaderListener {
 }  // namespace
 
 int run_live_view(const ServerOptions& options, const dds::DdsOptions& dds_options) {
-  const std::vector<Channel> channels = catalog_channels(idl::idl_text());
+  const std::vector<Channel> channels = catalog_channels([](const std::string& type) { return std::string(idl::schema_text(type)); });
   ServerOptions server_options = options;
   server_options.metadata = {{"graph", dds_options.graph},
                              {"dds_partition", dds::graph_partition(dds_options.graph)},

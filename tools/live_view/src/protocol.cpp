@@ -11,10 +11,10 @@ namespace trep::live_view {
 
 using json = nlohmann::json;
 
-std::vector<Channel> catalog_channels(const std::string& idl_text) {
+std::vector<Channel> catalog_channels(const std::function<std::string(const std::string&)>& schema_of) {
   std::vector<Channel> channels;
   for (const topics::Topic* t : topics::all())
-    channels.push_back({static_cast<std::uint32_t>(channels.size() + 1), t->name, t->type_name, idl_text,
+    channels.push_back({static_cast<std::uint32_t>(channels.size() + 1), t->name, t->type_name, schema_of(t->type_name),
                         t->role == topics::Role::Latched});
   return channels;
 }

@@ -52,11 +52,12 @@ eprosima::fastdds::dds::TopicDataType* make_base_estimate();
 eprosima::fastdds::dds::TopicDataType* make_bridge_status();
 eprosima::fastdds::dds::TopicDataType* make_estop();
 eprosima::fastdds::dds::TopicDataType* make_process_status();
+eprosima::fastdds::dds::TopicDataType* make_scene_update();
 }  // namespace detail
 
 inline constexpr Topic kPlantState{"trep/plant/state", "trep::PlantState", Role::Stream,
                                    dds::kStreamWriterProfile, dds::kStreamReaderProfile,
-                                   "trep_plant_sim, trep_hw_bridge", "trep_controller, trep_trajectory, trep_logger, trep_live_view",
+                                   "trep_plant_sim, trep_hw_bridge", "trep_controller, trep_trajectory, trep_logger, trep_live_view, trep_scene",
                                    true, detail::make_plant_state};
 inline constexpr Topic kCommand{"trep/controller/command", "trep::JointCommand", Role::Stream,
                                 dds::kStreamWriterProfile, dds::kStreamReaderProfile,
@@ -68,7 +69,7 @@ inline constexpr Topic kDiagnostics{"trep/controller/diagnostics", "trep::Contro
                                     false, detail::make_controller_diagnostics};
 inline constexpr Topic kTrajectory{"trep/trajectory", "trep::TrajectoryPlan", Role::Latched,
                                    dds::kLatchedWriterProfile, dds::kLatchedReaderProfile,
-                                   "trep_trajectory", "trep_controller, trep_plant_sim, trep_hw_bridge, trep_launch, trep_logger, trep_live_view",
+                                   "trep_trajectory", "trep_controller, trep_plant_sim, trep_hw_bridge, trep_launch, trep_logger, trep_live_view, trep_scene",
                                    false, detail::make_trajectory_plan};
 inline constexpr Topic kBaseEstimate{"trep/controller/base_estimate", "trep::BaseEstimate", Role::Stream,
                                      dds::kStreamWriterProfile, dds::kStreamReaderProfile,
@@ -86,6 +87,12 @@ inline constexpr Topic kLifecycle{"trep/lifecycle", "trep::ProcessStatus", Role:
                                   dds::kStatusWriterProfile, dds::kStatusReaderProfile,
                                   "every process of the graph", "trep_launch, trep_logger, trep_live_view, tools",
                                   false, detail::make_process_status};
+// The robot as a 3D scene for Foxglove (tools/scene): Foxglove's own schema (idl/foxglove/), one
+// update per N plant states; trep_scene reads the state best-effort, so it never holds up the loop.
+inline constexpr Topic kScene{"trep/viz/scene", "foxglove::SceneUpdate", Role::Stream,
+                              dds::kStreamWriterProfile, dds::kStreamReaderProfile,
+                              "trep_scene", "trep_logger, trep_live_view",
+                              false, detail::make_scene_update};
 
 // Every topic above, in that order.
 const std::vector<const Topic*>& all();
@@ -112,6 +119,7 @@ inline constexpr const char* kBaseEstimateTopic = topics::kBaseEstimate.name;
 inline constexpr const char* kBridgeStatusTopic = topics::kBridgeStatus.name;
 inline constexpr const char* kBridgeEstopTopic = topics::kBridgeEstop.name;
 inline constexpr const char* kLifecycleTopic = topics::kLifecycle.name;
+inline constexpr const char* kSceneTopic = topics::kScene.name;
 }  // namespace dds
 
 }  // namespace trep

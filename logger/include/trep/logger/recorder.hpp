@@ -4,8 +4,9 @@
 // Schema: encoding omgidl, name = scoped IDL struct name, data = the IDL text; message encoding cdr;
 // channel metadata: the reader's QoS; publish time = source timestamp; log time = receive time
 // (clock "wall"), or with clock "sim" (a simulated lockstep run, as rosbag2's use_sim_time) the
-// sample's plant time stamp_s, and for a sample without one the newest plant time recorded so far
-// (the plan, published before the first state, at 0).
+// sample's plant time stamp_s (trep/viz/scene: its first entity's timestamp, the state's stamp_s),
+// and for a sample without one the newest plant time recorded so far (the plan, published before
+// the first state, at 0).
 // Metadata records: "trep.recording" (graph, dds_partition, domain_id, clock) at the start, and
 // "trep.sources" (topic -> how many writers were recorded) at the end.
 #include <string>

@@ -4,6 +4,7 @@
 // message-data frame, and the client's subscribe / unsubscribe requests. No socket here.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -24,9 +25,9 @@ struct Channel {
   bool latched = false;   // its newest sample per writer is replayed to a new subscriber
 };
 
-// Every topic of the catalog (topics::all()), ids from 1 in catalog order, each with `idl_text`
-// (idl::idl_text(), the text the MCAP logger embeds) as its schema.
-std::vector<Channel> catalog_channels(const std::string& idl_text);
+// Every topic of the catalog (topics::all()), ids from 1 in catalog order, each with the IDL text
+// `schema_of(type_name)` gives (idl::schema_text, the text the MCAP logger embeds) as its schema.
+std::vector<Channel> catalog_channels(const std::function<std::string(const std::string&)>& schema_of);
 
 enum class StatusLevel { Info = 0, Warning = 1, Error = 2 };
 
