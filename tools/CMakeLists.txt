@@ -2,3 +2,4 @@
 add_subdirectory(trep_topic)
 add_subdirectory(trep_log)
 add_subdirectory(live_view)
+add_subdirectory(scene)

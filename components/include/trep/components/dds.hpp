@@ -133,9 +133,11 @@ template <class Msg, class PubSubType>
 class Writer : private eprosima::fastdds::dds::DataWriterListener {
  public:
   Writer(Participant& participant, const std::string& topic, const std::string& profile)
+      : Writer(participant, topic, profile, new PubSubType()) {}
+  // With a type support of the caller's (e.g. one whose size bound is set for this writer); owns it.
+  Writer(Participant& participant, const std::string& topic, const std::string& profile, PubSubType* type)
       : participant_(participant),
-        writer_(participant.create_writer(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()),
-                                          profile, this)) {}
+        writer_(participant.create_writer(topic, eprosima::fastdds::dds::TypeSupport(type), profile, this)) {}
   ~Writer() override { participant_.delete_writer(writer_); }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;

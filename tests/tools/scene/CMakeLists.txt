@@ -1,0 +1,1 @@
+trep_add_test(test_scene SOURCES test_scene.cpp LIBS trep_scene_lib trep_trajectory_lib trep_inspect trep_idl_text)
