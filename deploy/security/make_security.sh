@@ -41,6 +41,7 @@ roles=(
   "trep_logger|trep/lifecycle|*|trep.*"
   "trep_launch|trep/bridge/estop|trep/controller/diagnostics trep/trajectory trep/bridge/status trep/lifecycle|trep.*"
   "trep_live_view|trep/lifecycle|*|trep.*"
+  "trep_scene|trep/viz/scene trep/lifecycle|trep/plant/state trep/trajectory|trep.*"
   "trep_topic|-|*|trep.*"
   "trep_operator|trep/bridge/estop|*|trep.*"
   "trep_log_play|*|-|trep.replay"

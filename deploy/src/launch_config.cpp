@@ -98,7 +98,7 @@ std::string plant_keys() {
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
   doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
-                   "trajectory", "runs", "sweep", "logger", "live_view", "plots", "plot_runs", "friction_identification"});
+                   "trajectory", "runs", "sweep", "logger", "live_view", "scene", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
   c.qos_file = resolve(doc.get_string("qos", "deploy/qos.xml"), root);
@@ -198,6 +198,13 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     }
     if (v.has("port")) c.live_view.port = static_cast<int>(v["port"].as_int_in(1, 65535));
   }
+  if (doc.has("scene")) {
+    const config::Node s = doc["scene"];
+    s.expect_only({"enabled", "every"});
+    c.scene.enabled = s.get_bool("enabled", true);
+    if (s.has("every")) c.scene.every = static_cast<int>(s["every"].as_int_in(1, 100000));
+    if (c.scene.enabled && !c.logger && s.has("enabled")) s["enabled"].fail("the scene is started with the logger (logger.enabled: true)");
+  }
   c.plots = doc.get_bool("plots", true);
   if (doc.has("plot_runs")) {
     const config::Node p = doc["plot_runs"];
@@ -216,6 +223,9 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (doc.has("friction_identification")) s.fail("has no runs to identify friction from (friction_identification)");
     if (doc.has("plot_runs")) s.fail("draws no Fig. 6 panels (plot_runs): trep-log plot draws a variant's log");
     if (c.live_view.enabled) doc["live_view"].fail("serves one graph, and a sweep's variants run side by side: give one of them");
+    if (doc.has("scene") && doc["scene"].has("enabled") && c.scene.enabled)
+      doc["scene"]["enabled"].fail("a sweep's variants run without the scene (trep-log play replays a variant's log)");
+    c.scene.enabled = false;
     c.sweep = load_sweep(s, c, root);
     return c;
   }

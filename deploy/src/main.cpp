@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
       ->group("");
   app.add_option("--sweep-domain", sweep_domain, "internal: that variant's domain")->check(trep::integer_in(0, 232))->group("");
   app.add_option("--host", host, "a graph split across hosts (the config's hosts:): start this host's processes only");
-  bool no_logger = false, no_plots = false, secure = false, live_view = false;
+  bool no_logger = false, no_plots = false, secure = false, live_view = false, no_scene = false;
   app.add_flag("--live-view", live_view,
                "start trep_live_view with the logger: the graph live in Foxglove (overrides live_view.enabled; "
                "ws://127.0.0.1:8765 unless live_view.address/port say otherwise)");
@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
   app.add_option("--security-dir", security_dir, "where the security material lives (overrides security.dir)");
   app.add_flag("--no-logger", no_logger, "run without the logger (metrics from the launcher's own subscription)");
   app.add_flag("--no-plots", no_plots, "do not draw the Fig. 6 panels");
+  app.add_flag("--no-scene", no_scene, "run without trep_scene (the 3D scene on trep/viz/scene; overrides scene.enabled)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error (passed on to every process)")
       ->check(CLI::IsMember(trep::kLogLevels));
   if (const auto code = trep::parse_command_line(app, argc, argv, "trep_launch")) return *code;
@@ -139,6 +140,7 @@ int main(int argc, char** argv) {
       config.identify_friction_from.clear();
     }
     if (no_plots) config.plots = false;
+    if (no_scene) config.scene.enabled = false;
     if (live_view) config.live_view.enabled = true;
     if (rt_priority >= 0) {
       if (rt_priority == 1) throw std::invalid_argument("--rt-priority: expected 0 (off) or 2..98, got 1");

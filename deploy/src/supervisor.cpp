@@ -371,6 +371,15 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
                              {"--address", config.live_view.address, "--port", std::to_string(config.live_view.port)}),
                      false, false, true, "logger"});
   }
+  const std::size_t scene_row = table.size();
+  const bool scene = config.logger && config.scene.enabled;
+  if (scene) {
+    // Beside the logger too: it reads the states best-effort, and its updates go into the log.
+    table.push_back({"scene", "trep_scene",
+                     command("tools/scene/trep_scene", {"--every", std::to_string(config.scene.every), "--start-timeout",
+                                                        fmt::format("{}", config.start_timeout_s)}),
+                     false, false, true, "logger"});
+  }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};
   if (!config.plan_file.empty()) trajectory_args = {"--plan", config.plan_file};
@@ -435,6 +444,7 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
                                      readers_of(topics::kDiagnostics), "--estimate-readers", readers_of(topics::kBaseEstimate)});
   table[plant_row].argv.insert(table[plant_row].argv.end(),
                                {"--peers", peers, "--expect-readers", readers_of(topics::kPlantState)});
+  if (scene) table[scene_row].argv.insert(table[scene_row].argv.end(), {"--peers", peers});
 
   // The supervisor only starts, watches and stops: the graph first, then, once every process of it
   // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.

@@ -42,7 +42,7 @@ bool allows(const std::vector<std::string>& patterns, const std::string& topic) 
 // The catalog's process lists as roles: "tools" are trep-topic (reads) and the operator (e-stop).
 std::vector<std::string> roles_of(const std::string& list, bool writers) {
   if (list == "every process of the graph")
-    return {"trep_trajectory", "trep_controller", "trep_plant_sim", "trep_hw_bridge", "trep_logger", "trep_live_view"};
+    return {"trep_trajectory", "trep_controller", "trep_plant_sim", "trep_hw_bridge", "trep_logger", "trep_live_view", "trep_scene"};
   std::vector<std::string> roles;
   std::stringstream ss(list);
   std::string name;

@@ -53,6 +53,14 @@ struct LiveViewConfig {
   int port = 8765;
 };
 
+// The scene (trep_scene): the robot as a Foxglove 3D scene on trep/viz/scene, recorded by the
+// logger and forwarded by the live view; started with the logger (on its host), one update per
+// `every` plant states. A sweep runs without it.
+struct SceneConfig {
+  bool enabled = true;  // with the logger
+  int every = 20;       // 50 Hz of plant time at 1 kHz
+};
+
 // The placement keys of the process table: what `hosts:` places (plant: the plant process and
 // the emulator of the hardware path).
 inline const std::vector<std::string> kPlacementKeys = {"logger", "trajectory", "controller", "plant"};
@@ -92,6 +100,7 @@ struct LaunchConfig {
   bool logger = true;       // record each run to <output_dir>/<law>.mcap and take the metrics from it
   std::string logger_config;
   LiveViewConfig live_view;
+  SceneConfig scene;
   bool plots = true;        // the Fig. 6 panels from the logs
   std::vector<std::string> plot_runs;  // which runs the panels overlay (empty: all)
   std::string identify_friction_from;  // run whose log gives <output_dir>/friction.yaml (needs the logger)
