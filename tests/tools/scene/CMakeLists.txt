@@ -1,4 +1,5 @@
 trep_add_test(test_scene SOURCES test_scene.cpp LIBS trep_scene_lib trep_trajectory_lib trep_inspect trep_idl_text)
+trep_add_test(test_scene_layout SOURCES test_scene_layout.cpp LIBS trep_test_support trep_dds trep_inspect nlohmann_json::nlohmann_json)
 # trep_scene alone and in a launched lockstep run, its log read by the reference TypeScript readers
 # (tests/interop: read_scene.mjs, foxglove_idl.mjs; packages from its package-lock.json, installed
 # by scripts/setup.sh). Domains 200-202.
