@@ -1,24 +1,27 @@
 # The IDL is the single source of truth: fastddsgen generates the type support at build time.
 set(TREP_IDL_FILES ${CMAKE_CURRENT_SOURCE_DIR}/trep.idl)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
-set(gen_sources
-  ${gen_dir}/trep.cxx ${gen_dir}/trepPubSubTypes.cxx ${gen_dir}/trepTypeObject.cxx)
-set(gen_headers
-  ${gen_dir}/trep.h ${gen_dir}/trepPubSubTypes.h ${gen_dir}/trepTypeObject.h)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
-add_custom_command(
-  OUTPUT ${gen_sources} ${gen_headers}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-  # -ppDisable: no C preprocessor run (the IDL has no directives), so no temporary file in /tmp.
-  COMMAND ${FASTDDSGEN} -ppDisable -typeobject -replace -d ${gen_dir} ${TREP_IDL_FILES}
-  DEPENDS ${TREP_IDL_FILES}
-  COMMENT "fastddsgen: generating trep types"
-  VERBATIM)
-add_library(trep_idl STATIC ${gen_sources})
-target_include_directories(trep_idl PUBLIC ${gen_dir})
-target_link_libraries(trep_idl PUBLIC fastrtps fastcdr)
-target_compile_options(trep_idl PRIVATE -w)
-set_target_properties(trep_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# trep_idl_types(TARGET FILE [FLAGS...]): the type support fastddsgen makes of FILE, a static library.
+function(trep_idl_types target idl)
+  get_filename_component(name ${idl} NAME_WE)
+  set(sources ${gen_dir}/${name}.cxx ${gen_dir}/${name}PubSubTypes.cxx ${gen_dir}/${name}TypeObject.cxx)
+  set(headers ${gen_dir}/${name}.h ${gen_dir}/${name}PubSubTypes.h ${gen_dir}/${name}TypeObject.h)
+  add_custom_command(
+    OUTPUT ${sources} ${headers}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
+    # -ppDisable: no C preprocessor run (the IDL has no directives), so no temporary file in /tmp.
+    COMMAND ${FASTDDSGEN} ${ARGN} -ppDisable -typeobject -replace -d ${gen_dir} ${idl}
+    DEPENDS ${idl}
+    COMMENT "fastddsgen: generating the ${name} types"
+    VERBATIM)
+  add_library(${target} STATIC ${sources})
+  target_include_directories(${target} PUBLIC ${gen_dir})
+  target_link_libraries(${target} PUBLIC fastrtps fastcdr)
+  target_compile_options(${target} PRIVATE -w)
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+trep_idl_types(trep_idl ${TREP_IDL_FILES})
 
 # Foxglove's scene schemas (idl/foxglove/, one file per type as @foxglove/schemas generates them,
 # each #including what it uses). Concatenated in dependency order without the #include lines into
@@ -40,20 +43,7 @@ endforeach()
 set(foxglove_idl ${CMAKE_CURRENT_BINARY_DIR}/foxglove.idl)
 file(WRITE ${foxglove_idl}.tmp "${FOXGLOVE_IDL_TEXT}")
 configure_file(${foxglove_idl}.tmp ${foxglove_idl} COPYONLY)  # touched only when it changes
-set(fox_sources ${gen_dir}/foxglove.cxx ${gen_dir}/foxglovePubSubTypes.cxx ${gen_dir}/foxgloveTypeObject.cxx)
-set(fox_headers ${gen_dir}/foxglove.h ${gen_dir}/foxglovePubSubTypes.h ${gen_dir}/foxgloveTypeObject.h)
-add_custom_command(
-  OUTPUT ${fox_sources} ${fox_headers}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-  COMMAND ${FASTDDSGEN} -cs -ppDisable -typeobject -replace -d ${gen_dir} ${foxglove_idl}
-  DEPENDS ${foxglove_idl}
-  COMMENT "fastddsgen: generating foxglove scene types"
-  VERBATIM)
-add_library(trep_foxglove_idl STATIC ${fox_sources})
-target_include_directories(trep_foxglove_idl PUBLIC ${gen_dir})
-target_link_libraries(trep_foxglove_idl PUBLIC fastrtps fastcdr)
-target_compile_options(trep_foxglove_idl PRIVATE -w)
-set_target_properties(trep_foxglove_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+trep_idl_types(trep_foxglove_idl ${foxglove_idl} -cs)
 
 # The IDL text itself, embedded for the logger and the live view: the MCAP schema of every topic
 # (trep.idl for the trep types, the concatenated foxglove.idl for foxglove::SceneUpdate).

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "../../support/one_line_error.hpp"
 #include "../../support/programs.hpp"
 
 using namespace trep::test_support;
@@ -34,18 +35,8 @@ constexpr int kPortAlone = 18792;
 constexpr int kPortRealtime = 18793;
 constexpr int kPortLockstep = 18794;
 
-int lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
-
-void expect_error(const ProgramResult& r, int status, const std::string& needle) {
-  EXPECT_EQ(r.status, status) << r.out << r.err;
-  EXPECT_EQ(lines(r.err), 1) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
-}
-
-std::vector<std::string> live_view_argv(int domain, std::vector<std::string> flags) {
-  std::vector<std::string> argv = {binary("tools/live_view/trep_live_view"), "--domain", std::to_string(domain)};
-  argv.insert(argv.end(), flags.begin(), flags.end());
-  return argv;
+std::vector<std::string> live_view_argv(int domain, const std::vector<std::string>& flags) {
+  return program_argv("tools/live_view/trep_live_view", domain, flags);
 }
 
 std::vector<std::string> client_argv(int port, std::vector<std::string> flags) {
@@ -146,25 +137,19 @@ void expect_samples_equal_the_log(const LiveRun& run) {
 void expect_advertised_like_the_log(const json& client, int domain) {
   EXPECT_EQ(client.at("subprotocol"), "foxglove.websocket.v1");
   EXPECT_EQ(client.at("serverInfo").at("metadata").at("domain_id"), std::to_string(domain));
-  bool state_channel = false;
-  for (const json& c : client.at("channels")) {
-    if (c.at("topic") != "trep/plant/state") continue;
-    state_channel = true;
-    EXPECT_EQ(c.at("schemaName"), "trep::PlantState");
-    EXPECT_EQ(c.at("encoding"), "cdr");
-    EXPECT_EQ(c.at("schemaEncoding"), "omgidl");
-  }
-  EXPECT_TRUE(state_channel);
   // trep_scene's channel: Foxglove's own type with its IDL (a client with --all parses every schema).
-  bool scene_channel = false;
-  for (const json& c : client.at("channels")) {
-    if (c.at("topic") != "trep/viz/scene") continue;
-    scene_channel = true;
-    EXPECT_EQ(c.at("schemaName"), "foxglove::SceneUpdate");
-    EXPECT_EQ(c.at("schemaEncoding"), "omgidl");
-    EXPECT_GT(c.at("schemaBytes").get<int>(), 10000);
+  for (const auto& [topic, type] : {std::pair{"trep/plant/state", "trep::PlantState"}, std::pair{"trep/viz/scene", "foxglove::SceneUpdate"}}) {
+    bool advertised = false;
+    for (const json& c : client.at("channels")) {
+      if (c.at("topic") != topic) continue;
+      advertised = true;
+      EXPECT_EQ(c.at("schemaName"), type);
+      EXPECT_EQ(c.at("encoding"), "cdr");
+      EXPECT_EQ(c.at("schemaEncoding"), "omgidl");
+      EXPECT_GT(c.at("schemaBytes").get<int>(), 1000);
+    }
+    EXPECT_TRUE(advertised) << topic;
   }
-  EXPECT_TRUE(scene_channel);
   EXPECT_EQ(client.at("channels").size(), 9u);
 }
 

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "../../support/one_line_error.hpp"
 #include "../../support/programs.hpp"
 #include "trep/model/model.hpp"
 
@@ -25,18 +26,10 @@ constexpr int kDomainFlags = 200;
 constexpr int kDomainAlone = 201;
 constexpr int kDomainRun = 202;
 
-int lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
+void expect_error(const ProgramResult& r, const std::string& needle) { trep::test_support::expect_error(r, 2, needle); }
 
-void expect_error(const ProgramResult& r, const std::string& needle) {
-  EXPECT_EQ(r.status, 2) << r.out << r.err;
-  EXPECT_EQ(lines(r.err), 1) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
-}
-
-std::vector<std::string> scene_argv(int domain, std::vector<std::string> flags) {
-  std::vector<std::string> argv = {binary("tools/scene/trep_scene"), "--domain", std::to_string(domain)};
-  argv.insert(argv.end(), flags.begin(), flags.end());
-  return argv;
+std::vector<std::string> scene_argv(int domain, const std::vector<std::string>& flags) {
+  return program_argv("tools/scene/trep_scene", domain, flags);
 }
 
 }  // namespace
