@@ -384,52 +384,110 @@ TEST(PeriodicDriver, FailedStateWritesAreCountedAndSurvived) {
   EXPECT_EQ(r.publish_failures, 5u);
 }
 
-TEST(PeriodicDriver, LockstepStepsOnlyOnTheAnswerToTheCurrentState) {
+// A controller (and trajectory) answering inside the state's write, as Fast DDS's intra-process
+// delivery calls their listeners in the writer's thread (a composed deployment): the answer goes
+// into the mailbox during publish(); the loop must neither deadlock nor re-enter.
+class AnsweringSink : public StateSink {
+ public:
+  AnsweringSink(Mailbox& mailbox, PeriodicDriver*& driver) : mailbox_(mailbox), driver_(driver) {}
+  bool publish(const StateReport& r) override {
+    reports.push_back(r);
+    if (r.seq == 0) {
+      mailbox_.put(1, torque(9.0));  // not published yet: cannot be an answer
+      driver_->set_run_end(0.004);   // the plan, anchored at state 0
+    }
+    if (r.seq == 1) {
+      mailbox_.put(0, torque(9.0));  // stale (a repeated answer to state 0)
+      mailbox_.put(7, torque(9.0));  // out of order (no such state yet)
+    }
+    mailbox_.put(r.seq, torque(r.seq + 1.0));
+    return true;
+  }
+  std::vector<StateReport> reports;
+
+ private:
+  Mailbox& mailbox_;
+  PeriodicDriver*& driver_;
+};
+
+TEST(PeriodicDriver, LockstepStepsOnlyOnTheAnswerToTheCurrentStateEvenInsideTheStatesWrite) {
   FakeBackend backend(sim_caps(), 0.0);
-  RecordingSink sink;
+  Mailbox mailbox;
+  PeriodicDriver* self = nullptr;
+  AnsweringSink sink(mailbox, self);
   DriverOptions o;
   o.period_s = kPeriodS;
+  o.command_timeout_s = 2;
   PeriodicDriver driver(backend, params(), o, sink);
-  driver.start();
-  ASSERT_EQ(sink.reports.size(), 1u) << "state 0 goes out at once";
-  driver.on_command(0, torque(1.0));
-  EXPECT_EQ(backend.applied.size(), 1u);
-  EXPECT_EQ(sink.reports.size(), 1u) << "the run's end is not known yet: state 1 waits for it";
-  driver.on_command(1, torque(9.0));  // not published yet: cannot be an answer
-  EXPECT_EQ(backend.applied.size(), 1u);
-  driver.set_run_end(0.004);
-  ASSERT_EQ(sink.reports.size(), 2u);
-  driver.on_command(0, torque(9.0));  // stale (a repeated answer to state 0)
-  driver.on_command(7, torque(9.0));  // out of order (no such state yet)
-  EXPECT_EQ(backend.applied.size(), 1u);
-  driver.on_command(1, torque(2.0));
-  driver.on_command(2, torque(3.0));
-  driver.on_command(3, torque(4.0));
-  const RunReport r = driver.wait();
-  EXPECT_TRUE(r.completed);
+  self = &driver;
+  const RunReport r = driver.run_lockstep(mailbox);
+  EXPECT_TRUE(r.completed) << r.fault;
   EXPECT_EQ(r.periods, 4u);
+  ASSERT_EQ(sink.reports.size(), 4u) << "states 0..3; the state at the end itself is not published";
   ASSERT_EQ(backend.applied.size(), 4u);
   for (int k = 0; k < 4; ++k) EXPECT_EQ(backend.applied[k].tau_nm, Vec3::Constant(k + 1.0));
-  EXPECT_EQ(r.stale_commands, 1u);
-  EXPECT_EQ(r.unexpected_commands, 2u);
-  driver.on_command(4, torque(5.0));
-  EXPECT_EQ(backend.applied.size(), 4u) << "nothing steps after the run";
+  EXPECT_EQ(mailbox.stale(), 1u);
+  EXPECT_EQ(mailbox.unexpected(), 2u);
+}
+
+TEST(PeriodicDriver, LockstepWaitsForThePlanThenForEachAnswerFromAnotherThread) {
+  FakeBackend backend(sim_caps(), 0.0);
+  RecordingSink sink;
+  Mailbox mailbox;
+  DriverOptions o;
+  o.period_s = kPeriodS;
+  o.command_timeout_s = 5;
+  PeriodicDriver driver(backend, params(), o, sink);
+  std::thread controller([&] {
+    // As a DDS listener thread would: the answers, and the plan's end only after state 0's answer.
+    std::this_thread::sleep_for(20ms);
+    mailbox.put(0, torque(1.0));
+    std::this_thread::sleep_for(20ms);
+    EXPECT_EQ(backend.applied.size(), 1u);
+    EXPECT_EQ(sink.reports.size(), 1u) << "the run's end is not known yet: state 1 waits for it";
+    driver.set_run_end(0.003);
+    for (std::uint64_t k = 1; k < 3; ++k) {
+      std::this_thread::sleep_for(5ms);
+      mailbox.put(k, torque(k + 1.0));
+    }
+  });
+  const RunReport r = driver.run_lockstep(mailbox);
+  controller.join();
+  EXPECT_TRUE(r.completed) << r.fault;
+  ASSERT_EQ(backend.applied.size(), 3u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(backend.applied[k].tau_nm, Vec3::Constant(k + 1.0));
+  EXPECT_EQ(sink.reports.size(), 3u);
 }
 
 TEST(PeriodicDriver, LockstepStallIsAFault) {
   FakeBackend backend(sim_caps(), 0.0);
   RecordingSink sink;
+  Mailbox mailbox;
   DriverOptions o;
   o.period_s = kPeriodS;
   o.duration_s = 1.0;
   o.command_timeout_s = 0.1;
   PeriodicDriver driver(backend, params(), o, sink);
-  driver.start();
-  driver.on_command(0, torque(0.0));
+  mailbox.put(0, torque(0.0));
   const auto t0 = std::chrono::steady_clock::now();
-  const RunReport r = driver.wait();
+  const RunReport r = driver.run_lockstep(mailbox);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  EXPECT_EQ(r.periods, 1u);
   EXPECT_NE(r.fault.find("no command answering state 1"), std::string::npos) << r.fault;
+}
+
+TEST(PeriodicDriver, LockstepWithoutAPlanIsAFault) {
+  FakeBackend backend(sim_caps(), 0.0);
+  RecordingSink sink;
+  Mailbox mailbox;
+  DriverOptions o;
+  o.period_s = kPeriodS;
+  o.command_timeout_s = 0.1;
+  PeriodicDriver driver(backend, params(), o, sink);
+  mailbox.put(0, torque(0.0));
+  const RunReport r = driver.run_lockstep(mailbox);
+  EXPECT_EQ(sink.reports.size(), 1u);
+  EXPECT_NE(r.fault.find("no trajectory plan"), std::string::npos) << r.fault;
 }
 
 TEST(PeriodicDriver, LockstepNeedsABackendThatCanStep) {

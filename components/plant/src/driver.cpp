@@ -98,15 +98,11 @@ PeriodicDriver::PeriodicDriver(Backend& backend, const model::ModelParams& param
 }
 
 void PeriodicDriver::set_run_end(double end_stamp_s) {
-  run_end_s_.store(end_stamp_s);
-  if (options_.clock != ClockMode::Lockstep) return;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!pending_publish_ || done_) return;
-    pending_publish_ = false;
-    publish_or_hold();
+    std::lock_guard<std::mutex> lock(end_mutex_);
+    run_end_s_.store(end_stamp_s);
   }
-  changed_.notify_all();
+  end_known_.notify_all();
 }
 
 void PeriodicDriver::request_stop() { stop_requested_.store(true); }
@@ -163,73 +159,56 @@ bool PeriodicDriver::step(const Command* fresh) {
   return read_sample();
 }
 
-void PeriodicDriver::publish_or_hold() {
-  if (std::isnan(run_end_s_.load())) {
-    pending_publish_ = true;  // set_run_end() publishes it
-  } else if (end_reached()) {
-    report_.completed = true;
-    done_ = true;
-  } else {
-    publish();
+bool PeriodicDriver::wait_for_run_end(std::chrono::steady_clock::duration stall) {
+  const auto deadline = std::chrono::steady_clock::now() + stall;
+  std::unique_lock<std::mutex> lock(end_mutex_);
+  while (std::isnan(run_end_s_.load())) {
+    const auto now = std::chrono::steady_clock::now();
+    if (Shutdown::requested()) {
+      report_.interrupted = true;
+      return false;
+    }
+    if (now >= deadline) {
+      report_.fault = fmt::format("no trajectory plan (the run's end) within {} s of state {}", options_.command_timeout_s,
+                                  k_ - 1);
+      return false;
+    }
+    // Short waits so that a shutdown request is seen promptly.
+    end_known_.wait_until(lock, std::min(deadline, now + 20ms));
   }
+  return true;
 }
 
-void PeriodicDriver::start() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    started_ = true;
-    progress_ = std::chrono::steady_clock::now();
-    if (!read_sample()) {
-      done_ = true;
-    } else if (end_reached()) {
-      report_.completed = true;
-      done_ = true;
-    } else {
-      publish();  // state 0 goes out at once: the plan is anchored at it
-    }
-  }
-  changed_.notify_all();
-}
-
-void PeriodicDriver::on_command(std::uint64_t seq, const Command& command) {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!started_ || done_) return;
-    if (seq != k_ || pending_publish_) {
-      // Pending: state k is not out yet, so nothing can answer it.
-      ++(seq < k_ ? report_.stale_commands : report_.unexpected_commands);
-      return;
-    }
-    if (!step(&command)) {
-      done_ = true;
-    } else {
-      publish_or_hold();
-    }
-    progress_ = std::chrono::steady_clock::now();
-  }
-  changed_.notify_all();
-}
-
-RunReport PeriodicDriver::wait() {
+RunReport PeriodicDriver::run_lockstep(CommandInbox& inbox) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto stall = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(options_.command_timeout_s));
-  std::unique_lock<std::mutex> lock(mutex_);
-  while (!done_) {
+  bool ok = read_sample();
+  while (ok) {
     if (Shutdown::requested()) {
       report_.interrupted = true;
       break;
     }
-    changed_.wait_for(lock, 20ms);
-    if (!done_ && std::chrono::steady_clock::now() - progress_ > stall) {
-      report_.fault = pending_publish_
-                          ? fmt::format("no trajectory plan (the run's end) within {} s of state {}",
-                                        options_.command_timeout_s, k_ - 1)
-                          : fmt::format("no command answering state {} within {} s", k_, options_.command_timeout_s);
+    // State 0 goes out before the plan exists (the plan is anchored at it); the next ones once
+    // its end is known, so that no state past the end is published.
+    if (k_ > 0 && !wait_for_run_end(stall)) break;
+    if (end_reached()) {
+      report_.completed = true;
       break;
     }
+    inbox.expect(k_);
+    publish();  // no lock held: an answer may arrive inside this call (intra-process delivery)
+    Command fresh;
+    if (!inbox.wait_for(k_, std::chrono::steady_clock::now() + stall, fresh)) {
+      if (Shutdown::requested()) {
+        report_.interrupted = true;
+      } else {
+        report_.fault = fmt::format("no command answering state {} within {} s", k_, options_.command_timeout_s);
+      }
+      break;
+    }
+    ok = step(&fresh);
   }
-  done_ = true;  // a command after this must not step any more
   report_.gate = gate_.counters();
   report_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report_;

@@ -162,11 +162,9 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
                          static_cast<std::uint32_t>(msg.mode()));
           return;
         }
-        if (lockstep) {
-          driver.on_command(msg.seq(), to_command(msg));
-        } else {
-          mailbox.put(msg.seq(), to_command(msg));
-        }
+        // Only the mailbox: the loop steps on its own thread (in lockstep too), so this listener
+        // holds no lock of the driver and never writes, even when called inside the state's write.
+        mailbox.put(msg.seq(), to_command(msg));
       });
   std::atomic<bool> have_plan{false};
   dds::Reader<TrajectoryPlan, TrajectoryPlanPubSubType> plan_reader(
@@ -228,14 +226,13 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
   lifecycle.report(LifecycleState::LIFECYCLE_RUNNING, lockstep ? "lockstep" : "real time");
   RunReport report;
   if (lockstep) {
-    driver.start();
-    report = driver.wait();
+    report = driver.run_lockstep(mailbox);
   } else {
     SteadyClock clock;
     report = driver.run_realtime(clock, mailbox);
-    report.stale_commands = mailbox.stale();
-    report.unexpected_commands = mailbox.unexpected();
   }
+  report.stale_commands = mailbox.stale();
+  report.unexpected_commands = mailbox.unexpected();
   report.foreign_commands = foreign_commands.load();
   report.invalid_mode_commands = invalid_mode_commands.load();
   // The plant stops first (a robot must not wait for acknowledgements), then the readers get every

@@ -1,8 +1,11 @@
 #pragma once
 // The periodic driver over a Backend: one control period at a time it publishes the state k,
 // takes the command answering k and holds it over the period (CommandGate decides which).
-// - Lockstep (backends that can step): the command's arrival steps the plant, on the caller's
-//   (the DDS listener's) thread; deterministic, as fast as the graph answers.
+// - Lockstep (backends that can step): the loop runs on the caller's thread and steps the plant as
+//   soon as the answer to the current state is in the inbox; deterministic, as fast as the graph
+//   answers. The DDS listener only fills the inbox: no lock is held while a state goes out, so a
+//   controller answering inside that write (Fast DDS delivers intra-process in the writer's
+//   thread: a composed deployment) puts its command into the inbox and returns.
 // - Real time: the wall clock (a simulator) or the device (the robot is the clock) paces; a
 //   command later than deadline_fraction of the period after the state went out is late.
 // The run ends at the plan's end on the plant's clock (set_run_end) or after a duration.
@@ -116,12 +119,12 @@ class PeriodicDriver {
   // The plant's time at which the run ends (the plan's end); any thread, any time.
   void set_run_end(double end_stamp_s);
 
-  // Lockstep: start() publishes state 0; on_command() (any thread, typically the DDS listener)
-  // steps the plant with the answer to the current state and publishes the next one; wait()
-  // returns the report once the run ended, failed, stalled or shutdown was requested.
-  void start();
-  void on_command(std::uint64_t seq, const Command& command);
-  RunReport wait();
+  // Lockstep: runs the whole loop on this thread. State 0 goes out at once (the plan is anchored
+  // at it); each next state waits until the run's end is known (set_run_end or the duration),
+  // then goes out, and the answer to it (from `inbox`, filled on any thread, or inside the state's
+  // own write) steps the plant. Returns once the run ended, failed, stalled (no answer or no plan
+  // within command_timeout_s) or shutdown was requested.
+  RunReport run_lockstep(CommandInbox& inbox);
 
   // Real time: runs the whole loop on this thread, pacing with `clock` unless the device paces.
   RunReport run_realtime(Clock& clock, CommandInbox& inbox);
@@ -136,7 +139,8 @@ class PeriodicDriver {
   // Decides, writes and advances one period with `fresh` (nullptr: none), then reads the next sample.
   bool step(const Command* fresh);
   void fail(const char* what);
-  void publish_or_hold();  // lockstep: the next state goes out once the end is known
+  // Lockstep: until the run's end is known; false on shutdown (interrupted) or a stall (fault).
+  bool wait_for_run_end(std::chrono::steady_clock::duration stall);
 
   Backend& backend_;
   const model::ModelParams& params_;
@@ -147,10 +151,8 @@ class PeriodicDriver {
   std::atomic<double> run_end_s_;
   std::atomic<bool> stop_requested_{false};
 
-  std::mutex mutex_;  // lockstep: the listener threads and wait()
-  std::condition_variable changed_;
-  bool started_ = false, done_ = false, pending_publish_ = false;
-  std::chrono::steady_clock::time_point progress_;
+  std::mutex end_mutex_;  // lockstep: set_run_end wakes the loop waiting for the plan
+  std::condition_variable end_known_;
 
   std::uint64_t k_ = 0;
   Sample sample_;
