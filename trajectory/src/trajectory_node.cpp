@@ -51,7 +51,6 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
     Plan plan = build(start);
     plan.t_origin_s = t_origin_s;
     writer.write(to_message(plan, 1));
-    published = true;
     spdlog::info("published plan '{}' from tip [{:.5f}, {:.5f}] m at plant time {:.6f} s: {} segments, {:.3f} s",
                  plan.name, start.x(), start.y(), t_origin_s, plan.segments.size(), plan.end_time_s());
   };
@@ -67,27 +66,36 @@ int run_trajectory_node(const model::TrepModel& model, const TrajectoryNodeOptio
   std::condition_variable anchored;
   bool failed = false;
   std::uint64_t rejected_states = 0;  // non-finite: no plan is anchored at them
+  bool claimed = false;  // a listener call is anchoring the plan (outside the lock)
   auto state_reader = std::make_unique<dds::Reader<PlantState, PlantStatePubSubType>>(
       participant, topics::kPlantState.name, topics::kPlantState.reader_profile, [&](const PlantState& msg, const auto&) {
         {
           std::lock_guard<std::mutex> lock(mutex);
-          if (published || failed) return;
+          if (claimed || failed) return;
           if (!convert::all_finite(msg)) {
             if (rejected_states++ == 0)
               spdlog::warn("{}: a state with a non-finite value cannot anchor the plan: waiting for the next (counted)",
                            dds::kPlantStateTopic);
             return;
           }
-          const model::RobotState s = convert::to_robot_state(msg);
-          try {
-            publish(model::tip_position(model.params, s.base_x_m, s.q), msg.stamp_s());
-          } catch (const std::exception& e) {
-            // From a plant state the start-up check did not foresee: no plan rather than a wrong one.
-            spdlog::error("{}: no plan from the first state: {}", dds::kPlantStateTopic, e.what());
-            failed = true;
-            Shutdown::request();
-          }
+          claimed = true;
         }
+        // No lock held across the write: in a composed deployment the controller's and the plant's
+        // plan listeners run inside it (intra-process delivery, this thread).
+        bool ok = true;
+        try {
+          const model::RobotState s = convert::to_robot_state(msg);
+          publish(model::tip_position(model.params, s.base_x_m, s.q), msg.stamp_s());
+        } catch (const std::exception& e) {
+          // From a plant state the start-up check did not foresee: no plan rather than a wrong one.
+          spdlog::error("{}: no plan from the first state: {}", dds::kPlantStateTopic, e.what());
+          ok = false;
+        }
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          (ok ? published : failed) = true;
+        }
+        if (!ok) Shutdown::request();
         anchored.notify_all();
       });
   spdlog::info("waiting for the first plant state to anchor the plan at the tip");
