@@ -18,9 +18,13 @@ add_library(trep_log_export STATIC src/export.cpp src/recorded_types.cpp)
 target_include_directories(trep_log_export PUBLIC include)
 target_link_libraries(trep_log_export PUBLIC trep_mcap trep_inspect fmt::fmt)
 
-add_executable(trep_logger src/main.cpp src/recorder.cpp)
-target_include_directories(trep_logger PRIVATE include)
-target_link_libraries(trep_logger PRIVATE trep_mcap trep_dds trep_inspect trep_idl_text)
+# The recorder and its flags: the process's main and a composed deployment's container run the same.
+add_library(trep_logger_node STATIC src/recorder.cpp src/logger_app.cpp)
+target_include_directories(trep_logger_node PUBLIC include)
+target_link_libraries(trep_logger_node PUBLIC trep_mcap trep_dds trep_inspect trep_idl_text)
+
+add_executable(trep_logger src/main.cpp)
+target_link_libraries(trep_logger PRIVATE trep_logger_node)
 
 # trep_logger_flood_bench: the recorder process under a flood of samples; not a test.
 add_executable(trep_logger_flood_bench bench/recorder_flood_bench.cpp)
