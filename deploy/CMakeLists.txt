@@ -6,6 +6,7 @@ target_link_libraries(trep_deploy_lib PUBLIC trep_config trep_dds trep_controlle
                       trep_plant_node trep_hw_protocol)
 
 add_subdirectory(experiment)
+add_subdirectory(composed)
 
 add_executable(trep_launch src/main.cpp)
 target_link_libraries(trep_launch PRIVATE trep_experiment)

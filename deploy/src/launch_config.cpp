@@ -95,9 +95,20 @@ std::string plant_keys() {
   return keys;
 }
 
+void check_deployment(const std::string& deployment, const LaunchConfig& config) {
+  if (deployment != kDeploymentProcesses && deployment != kDeploymentComposed)
+    throw std::invalid_argument("expected " + std::string(kDeploymentProcesses) + " or " + kDeploymentComposed + ", got '" +
+                                deployment + "'");
+  if (deployment != kDeploymentComposed) return;
+  // The container holds the simulated plant; the hardware path's bridge and emulator stay processes.
+  if (plant_process(config.plant).hardware)
+    throw std::invalid_argument("composed runs the simulated plant (plant: sim), not '" + config.plant + "'");
+  if (!config.hosts.empty()) throw std::invalid_argument("composed runs the graph in one process: it cannot be split across hosts");
+}
+
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "sweep", "logger", "live_view", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -246,6 +257,14 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
       spec.friction = resolve(spec.friction, root);
     }
     c.runs.push_back(spec);
+  }
+  if (doc.has("deployment")) {
+    c.deployment = doc["deployment"].as_choice({kDeploymentProcesses, kDeploymentComposed});
+    try {
+      check_deployment(c.deployment, c);
+    } catch (const std::invalid_argument& e) {
+      doc["deployment"].fail(e.what());
+    }
   }
   for (std::size_t i = 0; i < c.plot_runs.size(); ++i) {
     bool known = false;

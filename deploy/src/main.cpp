@@ -32,6 +32,10 @@ int main(int argc, char** argv) {
   app.add_option("--out", output_dir, "output folder (overrides output_dir)");
   app.add_option("--law", law, "run only this law (overrides runs)");
   app.add_option("--clock", clock, "lockstep or realtime (overrides clock)");
+  std::string deployment;
+  app.add_option("--deployment", deployment,
+                 "processes (one per component, default) or composed (logger, trajectory, controller and plant in one "
+                 "container process; overrides deployment)");
   app.add_option("--plant", plant, "the plant process: " + trep::deploy::plant_keys() + " (overrides plant)");
   app.add_option("--device", device, "hw: emulator (start trep_robot_emulator too) or robot (overrides hw.emulator)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")
@@ -169,6 +173,13 @@ int main(int argc, char** argv) {
       config.host = host;
     } else if (!host.empty()) {
       throw std::invalid_argument("--host: " + config_file + " places no process on hosts (hosts:)");
+    }
+    if (!deployment.empty()) config.deployment = deployment;
+    try {
+      trep::deploy::check_deployment(config.deployment, config);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string(deployment.empty() ? config_file + ": deployment" : "--deployment") + ": " +
+                                  e.what());
     }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
     if (secure) config.security.enabled = true;

@@ -137,6 +137,9 @@ struct ProcessRow {
   bool may_finish = false;         // its exit ends the run (exit 0, or 3 when safe stops are results)
   bool stop_last = false;          // stopped after all the others (the logger, so that it records the whole run)
   std::string placement;           // its key in the config's hosts: (kPlacementKeys)
+  // A composed deployment's container: the participants of the components it runs, each on
+  // trep/lifecycle as its process would be (readiness and failures are theirs).
+  std::vector<std::string> components = {};
 };
 
 class Graph {
@@ -178,6 +181,7 @@ class Graph {
           std::string last;
           if (const auto reported = rows_[i].participant.empty() ? std::nullopt : lifecycle_.of(rows_[i].participant))
             last = ": last reported " + lifecycle::describe(*reported);
+          if (!rows_[i].components.empty()) last = ": " + describe_components(rows_[i]);
           throw std::runtime_error(
               fmt::format("process '{}' ended unexpectedly ({}){}", child.name(), ChildProcess::describe(*status), last));
         }
@@ -188,8 +192,10 @@ class Graph {
   // The processes started so far that report on trep/lifecycle and are not READY yet, described.
   std::vector<std::string> not_ready() const {
     std::vector<std::string> names;
-    for (const ProcessRow& row : rows_)
+    for (const ProcessRow& row : rows_) {
       if (!row.participant.empty()) names.push_back(row.participant);
+      names.insert(names.end(), row.components.begin(), row.components.end());
+    }
     return lifecycle_.not_ready(names);
   }
   // Stops every process: all at once, then those started `stop_last`, each wave within one grace
@@ -247,6 +253,18 @@ class Graph {
   static constexpr std::chrono::milliseconds kStopGrace{3000};
   std::set<std::string> segments_;
   Clock::time_point segments_noted_{};
+  // A container's components: the failed ones with their reasons, else each one's last status.
+  std::string describe_components(const ProcessRow& row) const {
+    std::vector<std::string> failed, all;
+    for (const std::string& name : row.components) {
+      const std::optional<ProcessStatus> status = lifecycle_.of(name);
+      const std::string text = status ? lifecycle::describe(*status) : name + " reported nothing";
+      if (status && status->state() == LifecycleState::LIFECYCLE_FAILED) failed.push_back(text);
+      all.push_back(text);
+    }
+    return failed.empty() ? fmt::format("last reported {}", fmt::join(all, "; "))
+                          : fmt::format("component {}", fmt::join(failed, "; component "));
+  }
   bool reported_finished(const ProcessRow& row) const {
     if (row.participant.empty()) return false;
     const std::optional<ProcessStatus> status = lifecycle_.of(row.participant);
@@ -317,6 +335,15 @@ std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config)
                                         std::vector<std::string>{"/usr/bin/fast-discovery-server", "-i", "0", "-l",
                                                                  server.address, "-p", std::to_string(server.port), "-x",
                                                                  source_path("deploy/discovery_server.xml")});
+}
+
+std::vector<std::string> composed_argv(const std::string& container, const std::vector<ComposedComponent>& components) {
+  std::vector<std::string> argv = {container};
+  for (const ComposedComponent& c : components) {
+    argv.push_back(c.subcommand);
+    if (!c.process_argv.empty()) argv.insert(argv.end(), c.process_argv.begin() + 1, c.process_argv.end());
+  }
+  return argv;
 }
 
 GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,
@@ -436,6 +463,27 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   table[plant_row].argv.insert(table[plant_row].argv.end(),
                                {"--peers", peers, "--expect-readers", readers_of(topics::kPlantState)});
 
+  // A composed deployment: the graph's components in one container, each with its process's flags.
+  if (config.deployment == kDeploymentComposed) {
+    std::vector<ComposedComponent> parts;
+    ProcessRow container{"composed", "", {}, false, true, config.logger, "plant"};
+    std::vector<ProcessRow> rest;
+    for (ProcessRow& row : table) {
+      const bool merged = row.name == "logger" || row.name == "trajectory" || row.name == "controller" || row.name == plant.name;
+      if (!merged) {
+        rest.push_back(std::move(row));
+        continue;
+      }
+      parts.push_back({row.name, std::move(row.argv)});
+      container.components.push_back(row.participant);
+    }
+    container.argv = composed_argv(config.bin_dir + "/" + kContainerExecutable, parts);
+    spdlog::info("composed deployment: {} as components of one process ({})", fmt::join(container.components, ", "),
+                 kContainerExecutable);
+    rest.push_back(std::move(container));
+    table = std::move(rest);
+  }
+
   // The supervisor only starts, watches and stops: the graph first, then, once every process of it
   // reports READY on trep/lifecycle (and the launcher's own readers matched), the run's plant.
   // The host a row runs on when it is not this one ("" here).
@@ -456,8 +504,8 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
                                : fmt::format("the graph to be ready: {}", fmt::join(waiting, "; "));
       },
       [&] {
-        graph.check();
-        return monitor.graph_matched() && graph.not_ready().empty();
+        // A container holding the plant may finish its run before this sees it ready.
+        return graph.check(run.allow_safe_stop) || (monitor.graph_matched() && graph.not_ready().empty());
       });
   for (const ProcessRow& row : table)
     if (row.starts_the_run) graph.start(row, env, config.process_log_dir);

@@ -248,7 +248,9 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
   const std::uint64_t max_age_ns =
       options.writer.chunk_duration_ns > 2 * check_ns ? options.writer.chunk_duration_ns - check_ns : check_ns;
   lifecycle.report(LifecycleState::LIFECYCLE_READY, fmt::format("recording {} topics", options.topics.size()));
-  while (!Shutdown::wait_for(kFlushCheck)) {
+  const auto wait_for_stop = options.wait_for_stop ? options.wait_for_stop
+                                                   : std::function<bool(std::chrono::nanoseconds)>(Shutdown::wait_for);
+  while (!wait_for_stop(kFlushCheck)) {
     std::lock_guard<std::mutex> lock(writer_mutex);
     writer.flush_if_older(wall_ns(), max_age_ns);
   }

@@ -10,4 +10,9 @@ namespace trep {
 
 void exit_if_teardown_hangs(int code, std::chrono::milliseconds limit = std::chrono::milliseconds(3000));
 
+// A process running several components (a composed deployment's container): a component's
+// exit_if_teardown_hangs does nothing, since one component's end is not the process's; the
+// container bounds the teardown of all of them itself. Call before any component starts.
+void leave_teardown_guard_to_container();
+
 }  // namespace trep

@@ -66,7 +66,16 @@ struct SweepSpec {
   std::string friction;                 // that friction model's YAML file; "" none (pivs_sr's DLS fallback)
 };
 
+// How the graph's processes are deployed (`deployment:`, the launcher's --deployment): one process
+// each (the default), or the logger, trajectory, controller and simulated plant as components of
+// one container process (deploy/composed), over the same topics.
+inline constexpr const char* kDeploymentProcesses = "processes";
+inline constexpr const char* kDeploymentComposed = "composed";
+// Throws std::invalid_argument saying why `deployment` does not fit the config's graph.
+void check_deployment(const std::string& deployment, const struct LaunchConfig& config);
+
 struct LaunchConfig {
+  std::string deployment = kDeploymentProcesses;
   std::string model_file;
   std::string qos_file;
   int domain_id = 0;

@@ -37,6 +37,16 @@ void prepare_security(const SecurityConfig& security, const std::string& root);
 // server's clients, and the launcher of the server's host starts it (stopped with the pointer).
 std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config);
 
+// A composed deployment (`deployment: composed`): the container under the build tree, which runs
+// the logger, trajectory, controller and simulated plant as components of one process.
+inline constexpr const char* kContainerExecutable = "deploy/composed/trep_composed";
+struct ComposedComponent {
+  std::string subcommand;                 // the container's subcommand (logger, trajectory, controller, plant_sim)
+  std::vector<std::string> process_argv;  // the command line its process would get (the executable first)
+};
+// The container's command line: each component's subcommand followed by its process's flags.
+std::vector<std::string> composed_argv(const std::string& container, const std::vector<ComposedComponent>& components);
+
 // One run of the graph; throws RunInterrupted, or std::runtime_error naming the process or the
 // wait that failed.
 GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, const RunSpec& run,

@@ -8,6 +8,8 @@
 // (the plan, published before the first state, at 0).
 // Metadata records: "trep.recording" (graph, dds_partition, domain_id, clock) at the start, and
 // "trep.sources" (topic -> how many writers were recorded) at the end.
+#include <chrono>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,9 @@ struct RecorderOptions {
   // sample, but may miss samples (counted from the writers' sequence numbers). Reliable by default.
   bool best_effort = false;
   bool sim_clock = false;    // log time from the samples' plant time (see above)
+  // Waits up to the given time for the recording to end; true once it should. Empty: Ctrl-C
+  // (Shutdown::wait_for). A composed deployment's container stops its logger after the others.
+  std::function<bool(std::chrono::nanoseconds)> wait_for_stop;
 };
 
 // Every topic of the catalog (trep/components/topics.hpp), read with its reader profile.
