@@ -125,6 +125,14 @@ class ScriptedInbox : public CommandInbox {
   std::uint64_t expected_ = ~0ull;
 };
 
+DriverOptions lockstep(double command_timeout_s, double duration_s = 0) {
+  DriverOptions o;
+  o.period_s = kPeriodS;
+  o.command_timeout_s = command_timeout_s;
+  o.duration_s = duration_s;
+  return o;
+}
+
 DriverOptions realtime(double duration_s, int watchdog = 10) {
   DriverOptions o;
   o.clock = ClockMode::Realtime;
@@ -415,10 +423,7 @@ TEST(PeriodicDriver, LockstepStepsOnlyOnTheAnswerToTheCurrentStateEvenInsideTheS
   Mailbox mailbox;
   PeriodicDriver* self = nullptr;
   AnsweringSink sink(mailbox, self);
-  DriverOptions o;
-  o.period_s = kPeriodS;
-  o.command_timeout_s = 2;
-  PeriodicDriver driver(backend, params(), o, sink);
+  PeriodicDriver driver(backend, params(), lockstep(2), sink);
   self = &driver;
   const RunReport r = driver.run_lockstep(mailbox);
   EXPECT_TRUE(r.completed) << r.fault;
@@ -434,10 +439,7 @@ TEST(PeriodicDriver, LockstepWaitsForThePlanThenForEachAnswerFromAnotherThread) 
   FakeBackend backend(sim_caps(), 0.0);
   RecordingSink sink;
   Mailbox mailbox;
-  DriverOptions o;
-  o.period_s = kPeriodS;
-  o.command_timeout_s = 5;
-  PeriodicDriver driver(backend, params(), o, sink);
+  PeriodicDriver driver(backend, params(), lockstep(5), sink);
   std::thread controller([&] {
     // As a DDS listener thread would: the answers, and the plan's end only after state 0's answer.
     std::this_thread::sleep_for(20ms);
@@ -463,11 +465,7 @@ TEST(PeriodicDriver, LockstepStallIsAFault) {
   FakeBackend backend(sim_caps(), 0.0);
   RecordingSink sink;
   Mailbox mailbox;
-  DriverOptions o;
-  o.period_s = kPeriodS;
-  o.duration_s = 1.0;
-  o.command_timeout_s = 0.1;
-  PeriodicDriver driver(backend, params(), o, sink);
+  PeriodicDriver driver(backend, params(), lockstep(0.1, 1.0), sink);
   mailbox.put(0, torque(0.0));
   const auto t0 = std::chrono::steady_clock::now();
   const RunReport r = driver.run_lockstep(mailbox);
@@ -480,10 +478,7 @@ TEST(PeriodicDriver, LockstepWithoutAPlanIsAFault) {
   FakeBackend backend(sim_caps(), 0.0);
   RecordingSink sink;
   Mailbox mailbox;
-  DriverOptions o;
-  o.period_s = kPeriodS;
-  o.command_timeout_s = 0.1;
-  PeriodicDriver driver(backend, params(), o, sink);
+  PeriodicDriver driver(backend, params(), lockstep(0.1), sink);
   mailbox.put(0, torque(0.0));
   const RunReport r = driver.run_lockstep(mailbox);
   EXPECT_EQ(sink.reports.size(), 1u);
