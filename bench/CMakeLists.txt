@@ -10,7 +10,7 @@ target_link_libraries(trep_bench PRIVATE trep_bench_support trep_dds trep_mcap t
 # Simbody headers must not see NDEBUG (see the top CMakeLists).
 target_compile_options(trep_bench PRIVATE -UNDEBUG)
 # The programs it runs: the graph through the launcher, the logger's benches, the bridge's.
-add_dependencies(trep_bench trep_launch trep_controller trep_trajectory trep_plant_sim trep_logger trep_mcap_bench
+add_dependencies(trep_bench trep_launch trep_composed trep_controller trep_trajectory trep_plant_sim trep_logger trep_mcap_bench
                  trep_logger_flood_bench trep_bridge_bench)
 
 # trep_bridge_bench: the bridge's 1 kHz loop against the emulated robot beside cyclictest (rt-tests).

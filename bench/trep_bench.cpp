@@ -103,6 +103,8 @@ constexpr double kSweepSpeedupTarget = 1.6;
 // --only live_view: the viewer's TCP port, and how much slower a lockstep step may be with one client.
 constexpr int kLiveViewBenchPort = 18799;
 constexpr double kLiveViewStepRatioTarget = 1.1;
+// The composed lockstep run's real-time factor (issue 12, part 3; the physics alone allows ~20 here).
+constexpr double kComposedRtfTarget = 15.0;
 // The hardware bridge's loop in-process (its allocations per period): this many paced periods.
 constexpr std::uint64_t kBridgeLoopPeriods = 5000;
 // Its first periods, counted apart: the bridge's one-off switch to running (status, log) is there.
@@ -783,8 +785,10 @@ struct Viewer {
   bool client = false;
 };
 
+// `composed`: the launcher's --deployment composed (trajectory, controller, plant and logger as
+// components of one container process, intra-process delivery between them).
 LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                              const Viewer& watched_by = {}) {
+                              const Viewer& watched_by = {}, bool composed = false) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -793,6 +797,7 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
                                    std::to_string(dds.domain_id), "--graph", dds.graph, "--qos", dds.qos_file, "--out",
                                    tmp.file("out"), "--no-plots", "--log-level", "warn"};
   if (!with_logger) argv.push_back("--no-logger");
+  if (composed) argv.insert(argv.end(), {"--deployment", "composed"});
   if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
   std::optional<trep::ChildProcess> viewer;
   if (watched_by.live_view) {
@@ -1189,7 +1194,8 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                                    {Delivery::BestEffort, true, {}, {}}};
   std::size_t sample_bytes = 0;
   std::vector<LockstepRun> lockstep[2];  // logger off, on
-  std::optional<std::string> pingpong_error, lockstep_error, security_error;
+  std::vector<LockstepRun> composed[2];  // the same runs, composed: logger off, on
+  std::optional<std::string> pingpong_error, lockstep_error, security_error, composed_error;
   // DDS Security's cost: the reliable ping-pong and the lockstep run with the logger, secure, next
   // to the plain ones of the same repetition (material made once, by the repo's script).
   std::vector<Stats> secure_rtt_us;
@@ -1270,6 +1276,17 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
         }
       } catch (const std::exception& e) {
         lockstep_error = failure(e);
+      }
+    }
+    if (options.wants("composed") && !composed_error) {
+      try {
+        for (const bool with_logger : {false, true}) {
+          progress(std::string("composed lockstep scenario (pivs, one container process) through trep_launch, logger ") +
+                   (with_logger ? "on" : "off") + of);
+          composed[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger, {}, true));
+        }
+      } catch (const std::exception& e) {
+        composed_error = failure(e);
       }
     }
   }
@@ -1353,28 +1370,38 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     }
   }
 
-  if (options.wants("lockstep")) {
-    if (lockstep_error) {
-      figures["lockstep_step_us"] = failed_figure(*lockstep_error, Target::none());
-    } else {
-      for (const bool with_logger : {false, true}) {
-        const char* key = with_logger ? "logger_on" : "logger_off";
-        std::vector<double> step, rtf;
-        for (const LockstepRun& run : lockstep[with_logger]) {
-          step.push_back(run.step_us());
-          rtf.push_back(static_cast<double>(run.steps) * model.control_period_s / run.loop_wall_s);
-        }
-        const std::string how = "the plant's loop wall time (its running to stopping reports on trep/lifecycle, DDS "
-                                "source timestamps) / the run's " + std::to_string(lockstep[with_logger].front().steps) +
-                                " periods (metrics.json)";
-        figures["lockstep_step_us"][key] = scalar_figure(spread_of(step), "us", with_logger, Target::none(), how);
-        figures["lockstep_rtf"][key] = scalar_figure(
-            spread_of(rtf), "", with_logger,
-            Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"),
-            "simulated time / the plant's loop wall time");
-      }
+  // The lockstep runs' step time and real-time factor, logger off and on, into `step_name` and `rtf_name`.
+  const auto lockstep_figures = [&](const std::vector<LockstepRun> (&runs)[2], const std::optional<std::string>& error,
+                                    const std::string& step_name, const std::string& rtf_name, const std::string& how_prefix,
+                                    const Target& rtf_target) {
+    if (error) {
+      figures[step_name] = failed_figure(*error, Target::none());
+      figures[rtf_name] = failed_figure(*error, rtf_target);
+      return;
     }
-  }
+    for (const bool with_logger : {false, true}) {
+      const char* key = with_logger ? "logger_on" : "logger_off";
+      std::vector<double> step, rtf;
+      for (const LockstepRun& run : runs[with_logger]) {
+        step.push_back(run.step_us());
+        rtf.push_back(static_cast<double>(run.steps) * model.control_period_s / run.loop_wall_s);
+      }
+      const std::string how = how_prefix + "the plant's loop wall time (its running to stopping reports on trep/lifecycle, "
+                              "DDS source timestamps) / the run's " + std::to_string(runs[with_logger].front().steps) +
+                              " periods (metrics.json)";
+      figures[step_name][key] = scalar_figure(spread_of(step), "us", with_logger, Target::none(), how);
+      figures[rtf_name][key] =
+          scalar_figure(spread_of(rtf), "", with_logger, rtf_target, "simulated time / the plant's loop wall time");
+    }
+  };
+  if (options.wants("lockstep"))
+    lockstep_figures(lockstep, lockstep_error, "lockstep_step_us", "lockstep_rtf", "",
+                     Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"));
+  if (options.wants("composed"))
+    lockstep_figures(composed, composed_error, "composed_lockstep_step_us", "composed_lockstep_rtf",
+                     "--deployment composed (trajectory, controller, plant and, logger_on, the logger in one trep_composed "
+                     "process): ",
+                     Target::at_least(kComposedRtfTarget, "issue 12, part 3"));
   const auto all_reps = [&](std::size_t n) { return n == static_cast<std::size_t>(reps); };
   if (all_reps(local.size()) && all_reps(variants[0].rtt_us.size()) && all_reps(variants[2].rtt_us.size()) &&
       all_reps(lockstep[0].size()) && all_reps(lockstep[1].size())) {
@@ -1719,9 +1746,9 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--only", options.only,
-                 "run only these parts: plant, law, pingpong, lockstep, security, mcap, recorder, realtime, bridge, sweep, live_view "
+                 "run only these parts: plant, law, pingpong, lockstep, composed, security, mcap, recorder, realtime, bridge, sweep, live_view "
                  "(comma-separated)")
-      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "security", "mcap", "recorder", "realtime", "bridge", "sweep", "live_view"}))
+      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "composed", "security", "mcap", "recorder", "realtime", "bridge", "sweep", "live_view"}))
       ->delimiter(',');
   std::string role, reliability = "reliable";
   int command_readers = 1;
