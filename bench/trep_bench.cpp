@@ -747,13 +747,18 @@ class PlantLoopClock {
                   stamps_ns_.emplace(s.state(), info.source_timestamp.to_ns());
                 }) {}
 
-  // RUNNING to STOPPING, if both were seen.
-  std::optional<double> loop_wall_s() const {
+  // RUNNING to STOPPING, if both were seen. The status writer is asynchronous and keeps only the
+  // newest status: when FINISHED follows STOPPING within microseconds (a composed run, whose
+  // readers acknowledge at once), STOPPING may never be sent. Then RUNNING to FINISHED, an upper
+  // bound of the loop (it adds the acknowledgement wait and the summary line), with `to_finished`.
+  std::optional<double> loop_wall_s(bool* to_finished = nullptr) const {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto running = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_RUNNING);
-    const auto stopping = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_STOPPING);
-    if (running == stamps_ns_.end() || stopping == stamps_ns_.end()) return std::nullopt;
-    return static_cast<double>(stopping->second - running->second) * 1e-9;
+    auto end = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_STOPPING);
+    if (to_finished != nullptr) *to_finished = end == stamps_ns_.end();
+    if (end == stamps_ns_.end()) end = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_FINISHED);
+    if (running == stamps_ns_.end() || end == stamps_ns_.end()) return std::nullopt;
+    return static_cast<double>(end->second - running->second) * 1e-9;
   }
 
  private:
@@ -766,6 +771,7 @@ class PlantLoopClock {
 struct LockstepRun {
   std::uint64_t steps = 0;  // the plan's periods: one state, command and step each
   double loop_wall_s = 0;
+  bool timed_to_finished = false;  // the loop's end from the FINISHED report (PlantLoopClock::loop_wall_s)
   std::uint64_t viewer_states = 0, viewer_messages = 0;  // what the live view's client decoded (a viewer run)
   double step_us() const { return loop_wall_s * 1e6 / static_cast<double>(steps); }
 };
@@ -787,8 +793,15 @@ struct Viewer {
 
 // `composed`: the launcher's --deployment composed (trajectory, controller, plant and logger as
 // components of one container process, intra-process delivery between them).
-LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                              const Viewer& watched_by = {}, bool composed = false) {
+// The observer matched the plant's lifecycle writer too late (it keeps only the newest status): the
+// run went well but was not timed. A short run (composed: ~0.3 s) can be over before a lost
+// discovery announcement is repeated (0.5 s, deploy/qos.xml).
+struct LoopNotTimed : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
+                                 const Viewer& watched_by, bool composed) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -827,11 +840,24 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
     for (const auto& [topic, n] : counts.items()) run.viewer_messages += n.get<std::uint64_t>();
   }
   run.steps = read_json(tmp.file("out/metrics.json")).at("pivs").at("samples").get<std::uint64_t>();
-  const std::optional<double> wall = loop_clock.loop_wall_s();
-  if (!wall) throw std::runtime_error("the plant's running and stopping reports on trep/lifecycle were not both seen");
+  const std::optional<double> wall = loop_clock.loop_wall_s(&run.timed_to_finished);
+  if (!wall) throw LoopNotTimed("the plant's running and stopping (or finished) reports on trep/lifecycle were not both seen");
   run.loop_wall_s = *wall;
   if (run.steps == 0 || run.loop_wall_s <= 0) throw std::runtime_error("implausible lockstep run");
   return run;
+}
+
+// One timed run; a run the observer could not time is run again (twice at most), said on stderr.
+LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
+                              const Viewer& watched_by = {}, bool composed = false) {
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return run_lockstep_attempt(build_dir, base, with_logger, watched_by, composed);
+    } catch (const LoopNotTimed& e) {
+      if (attempt == 3) throw;
+      progress(std::string(e.what()) + ": the same run again");
+    }
+  }
 }
 
 // The sweep: the same variants one at a time and kSweepJobs at a time
@@ -1386,9 +1412,16 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
         step.push_back(run.step_us());
         rtf.push_back(static_cast<double>(run.steps) * model.control_period_s / run.loop_wall_s);
       }
+      const auto to_finished = std::count_if(runs[with_logger].begin(), runs[with_logger].end(),
+                                             [](const LockstepRun& run) { return run.timed_to_finished; });
       const std::string how = how_prefix + "the plant's loop wall time (its running to stopping reports on trep/lifecycle, "
                               "DDS source timestamps) / the run's " + std::to_string(runs[with_logger].front().steps) +
-                              " periods (metrics.json)";
+                              " periods (metrics.json)" +
+                              (to_finished > 0 ? "; " + std::to_string(to_finished) + " of " +
+                                                     std::to_string(runs[with_logger].size()) +
+                                                     " runs timed to the finished report (their stopping report was "
+                                                     "replaced before it was sent): an upper bound"
+                                               : std::string());
       figures[step_name][key] = scalar_figure(spread_of(step), "us", with_logger, Target::none(), how);
       figures[rtf_name][key] =
           scalar_figure(spread_of(rtf), "", with_logger, rtf_target, "simulated time / the plant's loop wall time");
