@@ -253,17 +253,26 @@ class Graph {
   static constexpr std::chrono::milliseconds kStopGrace{3000};
   std::set<std::string> segments_;
   Clock::time_point segments_noted_{};
-  // A container's components: the failed ones with their reasons, else each one's last status.
+  // A container's components: the failed ones with their reasons; else those without a final
+  // status (a component that failed before it could report: the container's error line names it);
+  // then each one's last status.
   std::string describe_components(const ProcessRow& row) const {
-    std::vector<std::string> failed, all;
+    std::vector<std::string> failed, silent, all;
     for (const std::string& name : row.components) {
       const std::optional<ProcessStatus> status = lifecycle_.of(name);
       const std::string text = status ? lifecycle::describe(*status) : name + " reported nothing";
       if (status && status->state() == LifecycleState::LIFECYCLE_FAILED) failed.push_back(text);
+      if (!status || (status->state() != LifecycleState::LIFECYCLE_FINISHED && status->state() != LifecycleState::LIFECYCLE_FAILED))
+        silent.push_back(name);
       all.push_back(text);
     }
-    return failed.empty() ? fmt::format("last reported {}", fmt::join(all, "; "))
-                          : fmt::format("component {}", fmt::join(failed, "; component "));
+    if (!failed.empty()) return fmt::format("component {}", fmt::join(failed, "; component "));
+    return fmt::format("{}last reported {}",
+                       silent.empty() ? std::string()
+                                      : fmt::format("no final status from component {} (trep_composed's error line names "
+                                                    "the cause); ",
+                                                    fmt::join(silent, ", ")),
+                       fmt::join(all, "; "));
   }
   bool reported_finished(const ProcessRow& row) const {
     if (row.participant.empty()) return false;

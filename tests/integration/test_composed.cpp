@@ -8,6 +8,7 @@
 #include <chrono>
 #include <filesystem>
 #include <future>
+#include <regex>
 #include <thread>
 
 #include "../support/programs.hpp"
@@ -22,6 +23,7 @@ constexpr int kDomainComposed = 211;
 constexpr int kDomainInterrupt = 212;
 constexpr int kDomainComponentError = 213;
 constexpr int kDomainLauncherInterrupt = 214;
+constexpr int kDomainLauncherError = 215;
 
 // Every law of the controller, pivs_sr with the friction identified from the pivs run.
 const char* const kAllLaws = R"(runs:
@@ -149,6 +151,23 @@ TEST(Composed, AComponentErrorStopsTheContainerNamingTheComponent) {
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("trep_composed: trajectory: error: " + dir.file("plan.yaml")), std::string::npos) << r.err;
   EXPECT_TRUE(processes_on_domain(kDomainComponentError).empty());
+}
+
+// Through the launcher: a component that fails at start-up (a malformed friction model for
+// pivs_sr, which only the controller reads) is named by the container and by the launcher.
+TEST(Composed, TheLauncherNamesTheComponentThatFailed) {
+  const DomainShmGuard shm_guard{kDomainLauncherError};
+  TempDir dir("test_composed_launcher_error");
+  write_file(dir.file("friction.yaml"), "viscous_n_m_s_rad: [1, 2]\n");
+  const std::string config =
+      write_config(dir, "deployment: composed\nruns:\n  - {law: pivs_sr, friction: " + dir.file("friction.yaml") + "}\n");
+  const LaunchResult r = launch(config, kDomainLauncherError, {});
+  EXPECT_EQ(r.result.status, 2) << r.result.err;
+  EXPECT_NE(r.result.err.find("trep_composed: controller: error: " + dir.file("friction.yaml")), std::string::npos) << r.result.err;
+  EXPECT_NE(r.result.err.find("process 'composed' ended unexpectedly"), std::string::npos) << r.result.err;
+  // It failed before its lifecycle writer existed: among the components without a final status.
+  EXPECT_TRUE(std::regex_search(r.result.err, std::regex("no final status from component [^(]*trep_controller"))) << r.result.err;
+  EXPECT_TRUE(processes_on_domain(kDomainLauncherError).empty());
 }
 
 // The launcher's Ctrl-C stops the container (the logger inside it last) and exits 130.
