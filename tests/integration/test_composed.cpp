@@ -101,6 +101,10 @@ TEST(Composed, LockstepMetricsAreBitIdenticalToTheProcessGraphForEveryLaw) {
   // It did run composed: the launcher says so for each run.
   EXPECT_NE(composed.result.err.find("composed deployment"), std::string::npos) << composed.result.err;
   EXPECT_EQ(separate.result.err.find("composed deployment"), std::string::npos) << separate.result.err;
+  // Fast DDS delivered intra-process, in the writer's thread: the trajectory's state listener (which
+  // publishes the plan) ran on the plant's loop thread, whose log lines carry the plant's name.
+  EXPECT_TRUE(std::regex_search(composed.result.err, std::regex(R"(\[trep_plant_sim\] info: published plan)")))
+      << composed.result.err;
   ASSERT_FALSE(separate.metrics.empty());
   for (const char* law : {"pivs", "pinv", "pivs_velocity", "pinv_velocity", "scvs", "pivs_sr"})
     EXPECT_NE(composed.metrics.find(std::string("\"") + law + "\""), std::string::npos) << law;
