@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -70,7 +71,7 @@ struct Component {
   trep::CommonOptions common;
   std::function<int()> run;
   std::thread thread;
-  std::atomic<bool> done{false};
+  std::shared_ptr<std::atomic<bool>> done = std::make_shared<std::atomic<bool>>(false);
 };
 
 }  // namespace
@@ -159,7 +160,7 @@ int main(int argc, char** argv) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         ends.push_back(end);
-        comp->done = true;
+        *comp->done = true;
       }
       ended.notify_all();
     });
@@ -170,12 +171,15 @@ int main(int argc, char** argv) {
     while (ends.empty() && !trep::Shutdown::requested()) ended.wait_for(lock, 20ms);
   }
   trep::Shutdown::request();
-  // A Fast DDS teardown that hangs (exit_guard.hpp) must not hold the container for ever.
-  std::thread([&] {
+  // A Fast DDS teardown that hangs (exit_guard.hpp) must not hold the container for ever. Detached:
+  // it shares only what outlives main (the components' done flags).
+  std::vector<std::pair<std::string, std::shared_ptr<std::atomic<bool>>>> flags;
+  for (const auto& c : components) flags.emplace_back(c->kind->key, c->done);
+  std::thread([flags] {
     std::this_thread::sleep_for(15s);
     std::string waiting;
-    for (const auto& c : components)
-      if (!c->done) waiting += std::string(waiting.empty() ? "" : ", ") + c->kind->key;
+    for (const auto& [key, done] : flags)
+      if (!*done) waiting += (waiting.empty() ? "" : ", ") + key;
     std::fprintf(stderr, "trep_composed: warning: %s still tearing down after 15 s (Fast DDS 2.9 writer deletion); exiting\n",
                  waiting.c_str());
     std::fflush(stdout);
