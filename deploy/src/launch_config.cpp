@@ -220,6 +220,15 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     c.identify_friction_from = f["from_run"].as_string();
     if (!c.logger) f.fail("needs the logger (logger.enabled: true)");
   }
+  // Before the sweep, which returns early: its variants run with the same deployment.
+  if (doc.has("deployment")) {
+    c.deployment = doc["deployment"].as_choice({kDeploymentProcesses, kDeploymentComposed});
+    try {
+      check_deployment(c.deployment, c);
+    } catch (const std::invalid_argument& e) {
+      doc["deployment"].fail(e.what());
+    }
+  }
   if (doc.has("sweep")) {
     const config::Node s = doc["sweep"];
     if (doc.has("runs")) s.fail("takes the place of runs: give one of them");
@@ -257,14 +266,6 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
       spec.friction = resolve(spec.friction, root);
     }
     c.runs.push_back(spec);
-  }
-  if (doc.has("deployment")) {
-    c.deployment = doc["deployment"].as_choice({kDeploymentProcesses, kDeploymentComposed});
-    try {
-      check_deployment(c.deployment, c);
-    } catch (const std::invalid_argument& e) {
-      doc["deployment"].fail(e.what());
-    }
   }
   for (std::size_t i = 0; i < c.plot_runs.size(); ++i) {
     bool known = false;

@@ -35,6 +35,7 @@ TEST(ComposedDeployment, TheDeployKeyChoosesTheContainerAndProcessesStayTheDefau
   EXPECT_EQ(load(dir, "runs: [{law: pivs}]\n").deployment, "processes");
   EXPECT_EQ(load(dir, "deployment: composed\nruns: [{law: pivs}]\n").deployment, "composed");
   EXPECT_EQ(load(dir, "deployment: processes\nruns: [{law: pivs}]\n").deployment, "processes");
+  EXPECT_EQ(load(dir, "deployment: composed\nsweep: {law: [pivs, pinv]}\n").deployment, "composed") << "a sweep's too";
 }
 
 TEST(ComposedDeployment, AnUnknownOrUnfitDeploymentNamesTheKey) {

@@ -97,6 +97,6 @@ gtest_discover_tests(test_multihost PROPERTIES LABELS integration RUN_SERIAL TRU
 # A sweep's variants side by side through the launcher (domains 170-173).
 trep_add_test(test_sweep SOURCES test_sweep.cpp LIBS trep_test_support nlohmann_json::nlohmann_json LABEL integration)
 add_dependencies(test_sweep ${graph_programs})
-# A composed deployment (trep_composed) against the process graph (domains 210-215).
+# A composed deployment (trep_composed) against the process graph (domains 210-217).
 trep_add_test(test_composed SOURCES test_composed.cpp LIBS trep_test_support LABEL integration)
 add_dependencies(test_composed ${graph_programs})

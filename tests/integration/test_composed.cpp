@@ -1,4 +1,4 @@
-// A composed deployment on real DDS (domains 210-215): trajectory, controller, the Simbody plant
+// A composed deployment on real DDS (domains 210-217): trajectory, controller, the Simbody plant
 // and the logger as components of one container process (trep_composed), against the same graph
 // as processes.
 #include <gtest/gtest.h>
@@ -24,6 +24,7 @@ constexpr int kDomainInterrupt = 212;
 constexpr int kDomainComponentError = 213;
 constexpr int kDomainLauncherInterrupt = 214;
 constexpr int kDomainLauncherError = 215;
+constexpr int kDomainSweep = 216;  // and 217: a job's domain each
 
 // Every law of the controller, pivs_sr with the friction identified from the pivs run.
 const char* const kAllLaws = R"(runs:
@@ -185,6 +186,28 @@ TEST(Composed, LauncherCtrlCStopsTheComposedGraph) {
   ASSERT_TRUE(status.has_value()) << "the launcher did not stop within 10 s";
   EXPECT_EQ(*status, 130) << run.err();
   EXPECT_TRUE(processes_on_domain(kDomainLauncherInterrupt).empty()) << "processes left running";
+}
+
+// A parameter study: each variant of a sweep runs composed, in a container of its own.
+TEST(Composed, ASweepRunsItsVariantsComposed) {
+  const DomainShmGuard shm_first{kDomainSweep}, shm_second{kDomainSweep + 1};
+  TempDir dir("test_composed_sweep");
+  const std::string config =
+      write_config(dir, "deployment: composed\ndomain_id: " + std::to_string(kDomainSweep) + "\nsweep: {law: [pivs, pinv]}\n");
+  TempDir out("test_composed_sweep_out");
+  const ProgramResult r = run_program({binary("deploy/trep_launch"), "--config", config, "--bin-dir", TREP_BINARY_DIR, "--out",
+                                       out.path(), "--jobs", "2"},
+                                      {}, std::chrono::seconds(300));
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* variant : {"v0", "v1"}) {
+    // The variant's launcher started one container (its output file), no process per component.
+    EXPECT_TRUE(std::filesystem::exists(out.file(std::string(variant) + "/composed.log"))) << variant;
+    EXPECT_FALSE(std::filesystem::exists(out.file(std::string(variant) + "/controller.log"))) << variant;
+  }
+  const std::string metrics = read_file(out.file("metrics.json"));
+  EXPECT_NE(metrics.find("\"v1\""), std::string::npos) << metrics;
+  EXPECT_TRUE(processes_on_domain(kDomainSweep).empty());
+  EXPECT_TRUE(processes_on_domain(kDomainSweep + 1).empty());
 }
 
 TEST(Composed, HelpAndBadFlags) {
