@@ -38,7 +38,7 @@ struct ControllerNode::Impl {
   }
 
   void on_plan(const TrajectoryPlan& msg) {
-    std::lock_guard<std::mutex> lock(mutex);
+    std::unique_lock<std::mutex> lock(mutex);
     if (rejected_plans > 0) return;
     try {
       plan = trajectory::from_message(msg);
@@ -53,17 +53,33 @@ struct ControllerNode::Impl {
     }
     spdlog::info("trajectory plan '{}' received: {} segments from plant time {:.6f} s, {:.3f} s long", plan->name,
                  plan->segments.size(), plan->t_origin_s, plan->end_time_s());
-    answer_pending();
+    answer_pending(lock);
   }
 
-  void answer_pending() {
-    if (!plan || !ready) return;
-    for (const PlantState& pending : pending_states) answer(pending);
-    pending_states.clear();
+  // Answers are computed under the lock and written without it: in a composed deployment a write
+  // runs its readers' listeners in this thread (intra-process delivery). One thread at a time
+  // answers (`answering`, not a lock held across the writes); states that arrive meanwhile queue
+  // up and the answering thread drains them, in order.
+  bool can_answer() const { return plan && ready && rejected_plans == 0; }
+
+  // `lock` holds `mutex`; returns with it held.
+  void answer_pending(std::unique_lock<std::mutex>& lock) {
+    if (!can_answer() || answering) return;
+    answering = true;
+    drain(lock);
+    answering = false;
+  }
+
+  void drain(std::unique_lock<std::mutex>& lock) {
+    while (!pending_states.empty() && can_answer()) {
+      const PlantState next = pending_states.front();
+      pending_states.pop_front();
+      answer(next, lock);
+    }
   }
 
   void on_state(const PlantState& msg) {
-    std::lock_guard<std::mutex> lock(mutex);
+    std::unique_lock<std::mutex> lock(mutex);
     if (rejected_plans > 0) return;
     if (!convert::all_finite(msg)) {
       // No answer: the plant's watchdog (or its command timeout) stops the robot if no valid state follows.
@@ -71,16 +87,21 @@ struct ControllerNode::Impl {
         spdlog::warn("{}: a state with a non-finite value was not answered (counted from here on)", dds::kPlantStateTopic);
       return;
     }
-    if (!plan || !ready) {
+    if (!can_answer() || answering) {
       // Answered as soon as the plan and the readers are there: in lockstep the plant waits for it;
       // in real time the plant may already tick, and every state still gets its answer (late).
+      // Or another thread is answering: it answers this one next.
       pending_states.push_back(msg);
       return;
     }
-    answer(msg);
+    answering = true;
+    answer(msg, lock);
+    drain(lock);
+    answering = false;
   }
 
-  void answer(const PlantState& msg) {
+  // Computes the answer under `lock` (held on entry and on return), then writes it without.
+  void answer(const PlantState& msg, std::unique_lock<std::mutex>& lock) {
     const model::RobotState state = convert::to_robot_state(msg);
     const double plan_time_s = msg.stamp_s() - plan->t_origin_s;
     const TaskReference ref = trajectory::evaluate(*plan, plan_time_s);
@@ -93,7 +114,6 @@ struct ControllerNode::Impl {
     command.mode(out.mode == CommandMode::Velocity ? COMMAND_VELOCITY : COMMAND_TORQUE);
     command.tau(convert::to_array(out.tau));
     command.dq_ref(convert::to_array(out.dq_ref));
-    command_writer.write(command);
 
     diagnostics.seq(msg.seq());
     diagnostics.stamp_s(msg.stamp_s());
@@ -123,17 +143,23 @@ struct ControllerNode::Impl {
     diagnostics.singular_guard(d.singular_guard);
     diagnostics.scvs_switched(d.scvs_switched);
     diagnostics.guard_count(guard_count);
-    diagnostics_writer.write(diagnostics);
 
     base_estimator.update(params, state, convert::to_vec3(msg.ddq()), msg.base_ddx_m_s2(), msg.seq());
-    if (msg.seq() % kEstimatePeriods == kEstimatePeriods - 1) publish_estimate(msg);
+    const bool estimate_due = msg.seq() % kEstimatePeriods == kEstimatePeriods - 1;
+    if (estimate_due) fill_estimate(msg);
     ++answered;
+    // Only the answering thread touches the messages: they need no lock while they go out.
+    lock.unlock();
+    command_writer.write(command);
+    diagnostics_writer.write(diagnostics);
+    if (estimate_due) estimate_writer.write(estimate);
+    lock.lock();
   }
 
   // The base estimate goes out at 10 Hz: it changes slowly and every sample costs the graph.
   static constexpr std::uint64_t kEstimatePeriods = 100;
 
-  void publish_estimate(const PlantState& msg) {
+  void fill_estimate(const PlantState& msg) {
     const BaseEstimate e = base_estimator.estimate(params);
     estimate.seq(msg.seq());
     estimate.stamp_s(msg.stamp_s());
@@ -143,7 +169,6 @@ struct ControllerNode::Impl {
     estimate.damping_ratio(e.damping_ratio);
     estimate.samples(e.samples);
     estimate.valid(e.valid);
-    estimate_writer.write(estimate);
   }
 
   const model::ModelParams params;
@@ -151,6 +176,7 @@ struct ControllerNode::Impl {
   std::mutex mutex;
   std::optional<trajectory::Plan> plan;
   bool ready = false;
+  bool answering = false;  // a thread is answering (see answer_pending)
   std::deque<PlantState> pending_states;
   LawOutput out;
   JointCommand command;
@@ -222,9 +248,9 @@ int ControllerNode::run_answering() {
                                          absent.empty() ? std::string() : fmt::format("; not matched: {}", fmt::join(absent, ", "))));
   }
   {
-    std::lock_guard<std::mutex> lock(impl.mutex);
+    std::unique_lock<std::mutex> lock(impl.mutex);
     impl.ready = true;
-    impl.answer_pending();
+    impl.answer_pending(lock);
   }
   spdlog::info("law {} (b_b = {}): answering plant states{}", law_name(impl.options.law), impl.diagnostics.b_b(),
                impl.options.params.friction.valid ? " (with the identified friction model)" : "");
