@@ -170,6 +170,17 @@ bool MatchCounter::wait_for(int at_least, std::chrono::milliseconds timeout) con
 
 namespace {
 
+// One thread at a time creates DDS entities (participants, topics, readers, writers) in a process.
+// A composed deployment's components start side by side in threads of one process; one of ~100
+// composed starts measured here crashed (SIGSEGV) while the components set up, not reproduced
+// since. Fast DDS 2.9's type registry (TypeObjectFactory) and participant set-up are the suspects;
+// serializing their creation costs a single-component process nothing. Recursive: a participant's
+// constructor creates its publisher and subscriber, a reader's creation its topic.
+std::recursive_mutex& setup_mutex() {
+  static std::recursive_mutex mutex;
+  return mutex;
+}
+
 // Profiles are loaded once per process; loading the same file twice would be refused.
 void load_profiles(const std::string& qos_file) {
   static std::mutex mutex;
@@ -190,6 +201,11 @@ void load_profiles(const std::string& qos_file) {
 }
 
 }  // namespace
+
+void register_idl_types() {
+  std::lock_guard<std::recursive_mutex> setup(setup_mutex());
+  registertrepTypes();
+}
 
 // Names of the discovered participants, by GUID prefix.
 class Participant::Discovery : public fdds::DomainParticipantListener {
@@ -238,6 +254,7 @@ std::vector<std::string> Participant::participant_names_of(const std::vector<fdd
 
 Participant::Participant(const std::string& name, const DdsOptions& options)
     : name_(name), discovery_(std::make_unique<Discovery>()) {
+  std::lock_guard<std::recursive_mutex> setup(setup_mutex());
   load_profiles(options.qos_file);
   auto* factory = DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
@@ -302,6 +319,7 @@ std::string Participant::denied_by_security(const std::string& action) const {
 
 fdds::DataWriter* Participant::create_writer(const std::string& topic_name, fdds::TypeSupport type,
                                              const std::string& profile, fdds::DataWriterListener* listener) {
+  std::lock_guard<std::recursive_mutex> setup(setup_mutex());
   fdds::DataWriter* w = publisher_->create_datawriter_with_profile(topic(topic_name, type), profile, listener);
   if (w == nullptr) {
     fdds::Log::Flush();
@@ -313,6 +331,7 @@ fdds::DataWriter* Participant::create_writer(const std::string& topic_name, fdds
 
 fdds::DataReader* Participant::create_reader(const std::string& topic_name, fdds::TypeSupport type,
                                              const std::string& profile, fdds::DataReaderListener* listener) {
+  std::lock_guard<std::recursive_mutex> setup(setup_mutex());
   fdds::DataReader* r = subscriber_->create_datareader_with_profile(topic(topic_name, type), profile, listener);
   if (r == nullptr) {
     fdds::Log::Flush();

@@ -152,7 +152,7 @@ std::vector<TopicSpec> default_topics() {
 }
 
 void validate_topics(const std::vector<TopicSpec>& topics) {
-  registertrepTypes();
+  dds::register_idl_types();
   std::set<std::string> seen;
   for (const TopicSpec& t : topics) {
     if (eprosima::fastrtps::types::TypeObjectFactory::get_instance()->get_type_identifier(t.type_name, true) == nullptr)

@@ -47,6 +47,10 @@ struct DdsOptions {
 };
 
 // TREP_DOMAIN if set (validated), else `fallback`; throws std::runtime_error on a bad value.
+// Registers the IDL's types with Fast DDS's type registry (TypeObjectFactory), serialized with the
+// creation of DDS entities in this process (a composed deployment's components set up side by side).
+void register_idl_types();
+
 int domain_from_env(int fallback = 0);
 // TREP_GRAPH if set (validated), else "default".
 std::string graph_from_env();
