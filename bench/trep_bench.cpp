@@ -108,6 +108,8 @@ constexpr double kSweepSpeedupTarget = 1.6;
 // --only live_view: the viewer's TCP port, and how much slower a lockstep step may be with one client.
 constexpr int kLiveViewBenchPort = 18799;
 constexpr double kLiveViewStepRatioTarget = 1.1;
+// The composed lockstep run's real-time factor (issue 12, part 3; the physics alone allows ~20 here).
+constexpr double kComposedRtfTarget = 15.0;
 // The hardware bridge's loop in-process (its allocations per period): this many paced periods.
 constexpr std::uint64_t kBridgeLoopPeriods = 5000;
 // Its first periods, counted apart: the bridge's one-off switch to running (status, log) is there.
@@ -750,13 +752,18 @@ class PlantLoopClock {
                   stamps_ns_.emplace(s.state(), info.source_timestamp.to_ns());
                 }) {}
 
-  // RUNNING to STOPPING, if both were seen.
-  std::optional<double> loop_wall_s() const {
+  // RUNNING to STOPPING, if both were seen. The status writer is asynchronous and keeps only the
+  // newest status: when FINISHED follows STOPPING within microseconds (a composed run, whose
+  // readers acknowledge at once), STOPPING may never be sent. Then RUNNING to FINISHED, an upper
+  // bound of the loop (it adds the acknowledgement wait and the summary line), with `to_finished`.
+  std::optional<double> loop_wall_s(bool* to_finished = nullptr) const {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto running = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_RUNNING);
-    const auto stopping = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_STOPPING);
-    if (running == stamps_ns_.end() || stopping == stamps_ns_.end()) return std::nullopt;
-    return static_cast<double>(stopping->second - running->second) * 1e-9;
+    auto end = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_STOPPING);
+    if (to_finished != nullptr) *to_finished = end == stamps_ns_.end();
+    if (end == stamps_ns_.end()) end = stamps_ns_.find(trep::LifecycleState::LIFECYCLE_FINISHED);
+    if (running == stamps_ns_.end() || end == stamps_ns_.end()) return std::nullopt;
+    return static_cast<double>(end->second - running->second) * 1e-9;
   }
 
  private:
@@ -769,6 +776,7 @@ class PlantLoopClock {
 struct LockstepRun {
   std::uint64_t steps = 0;  // the plan's periods: one state, command and step each
   double loop_wall_s = 0;
+  bool timed_to_finished = false;  // the loop's end from the FINISHED report (PlantLoopClock::loop_wall_s)
   std::uint64_t viewer_states = 0, viewer_messages = 0;  // what the live view's client decoded (a viewer run)
   double step_us() const { return loop_wall_s * 1e6 / static_cast<double>(steps); }
 };
@@ -788,8 +796,17 @@ struct Viewer {
   bool client = false;
 };
 
-LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                              const Viewer& watched_by = {}) {
+// `composed`: the launcher's --deployment composed (trajectory, controller, plant and logger as
+// components of one container process, intra-process delivery between them).
+// The observer matched the plant's lifecycle writer too late (it keeps only the newest status): the
+// run went well but was not timed. A short run (composed: ~0.3 s) can be over before a lost
+// discovery announcement is repeated (0.5 s, deploy/qos.xml).
+struct LoopNotTimed : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
+                                 const Viewer& watched_by, bool composed) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -798,6 +815,7 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
                                    std::to_string(dds.domain_id), "--graph", dds.graph, "--qos", dds.qos_file, "--out",
                                    tmp.file("out"), "--no-plots", "--log-level", "warn"};
   if (!with_logger) argv.push_back("--no-logger");
+  if (composed) argv.insert(argv.end(), {"--deployment", "composed"});
   if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
   std::optional<trep::ChildProcess> viewer;
   if (watched_by.live_view) {
@@ -827,11 +845,24 @@ LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOpt
     for (const auto& [topic, n] : counts.items()) run.viewer_messages += n.get<std::uint64_t>();
   }
   run.steps = read_json(tmp.file("out/metrics.json")).at("pivs").at("samples").get<std::uint64_t>();
-  const std::optional<double> wall = loop_clock.loop_wall_s();
-  if (!wall) throw std::runtime_error("the plant's running and stopping reports on trep/lifecycle were not both seen");
+  const std::optional<double> wall = loop_clock.loop_wall_s(&run.timed_to_finished);
+  if (!wall) throw LoopNotTimed("the plant's running and stopping (or finished) reports on trep/lifecycle were not both seen");
   run.loop_wall_s = *wall;
   if (run.steps == 0 || run.loop_wall_s <= 0) throw std::runtime_error("implausible lockstep run");
   return run;
+}
+
+// One timed run; a run the observer could not time is run again (twice at most), said on stderr.
+LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
+                              const Viewer& watched_by = {}, bool composed = false) {
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return run_lockstep_attempt(build_dir, base, with_logger, watched_by, composed);
+    } catch (const LoopNotTimed& e) {
+      if (attempt == 3) throw;
+      progress(std::string(e.what()) + ": the same run again");
+    }
+  }
 }
 
 // The sweep: the same variants one at a time and kSweepJobs at a time
@@ -1215,7 +1246,8 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                                    {Delivery::BestEffort, true, {}, {}}};
   std::size_t sample_bytes = 0;
   std::vector<LockstepRun> lockstep[2];  // logger off, on
-  std::optional<std::string> pingpong_error, lockstep_error, security_error;
+  std::vector<LockstepRun> composed[2];  // the same runs, composed: logger off, on
+  std::optional<std::string> pingpong_error, lockstep_error, security_error, composed_error;
   // DDS Security's cost: the reliable ping-pong and the lockstep run with the logger, secure, next
   // to the plain ones of the same repetition (material made once, by the repo's script).
   std::vector<Stats> secure_rtt_us;
@@ -1296,6 +1328,17 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
         }
       } catch (const std::exception& e) {
         lockstep_error = failure(e);
+      }
+    }
+    if (options.wants("composed") && !composed_error) {
+      try {
+        for (const bool with_logger : {false, true}) {
+          progress(std::string("composed lockstep scenario (pivs, one container process) through trep_launch, logger ") +
+                   (with_logger ? "on" : "off") + of);
+          composed[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger, {}, true));
+        }
+      } catch (const std::exception& e) {
+        composed_error = failure(e);
       }
     }
   }
@@ -1379,28 +1422,45 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     }
   }
 
-  if (options.wants("lockstep")) {
-    if (lockstep_error) {
-      figures["lockstep_step_us"] = failed_figure(*lockstep_error, Target::none());
-    } else {
-      for (const bool with_logger : {false, true}) {
-        const char* key = with_logger ? "logger_on" : "logger_off";
-        std::vector<double> step, rtf;
-        for (const LockstepRun& run : lockstep[with_logger]) {
-          step.push_back(run.step_us());
-          rtf.push_back(static_cast<double>(run.steps) * model.control_period_s / run.loop_wall_s);
-        }
-        const std::string how = "the plant's loop wall time (its running to stopping reports on trep/lifecycle, DDS "
-                                "source timestamps) / the run's " + std::to_string(lockstep[with_logger].front().steps) +
-                                " periods (metrics.json)";
-        figures["lockstep_step_us"][key] = scalar_figure(spread_of(step), "us", with_logger, Target::none(), how);
-        figures["lockstep_rtf"][key] = scalar_figure(
-            spread_of(rtf), "", with_logger,
-            Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"),
-            "simulated time / the plant's loop wall time");
-      }
+  // The lockstep runs' step time and real-time factor, logger off and on, into `step_name` and `rtf_name`.
+  const auto lockstep_figures = [&](const std::vector<LockstepRun> (&runs)[2], const std::optional<std::string>& error,
+                                    const std::string& step_name, const std::string& rtf_name, const std::string& how_prefix,
+                                    const Target& rtf_target) {
+    if (error) {
+      figures[step_name] = failed_figure(*error, Target::none());
+      figures[rtf_name] = failed_figure(*error, rtf_target);
+      return;
     }
-  }
+    for (const bool with_logger : {false, true}) {
+      const char* key = with_logger ? "logger_on" : "logger_off";
+      std::vector<double> step, rtf;
+      for (const LockstepRun& run : runs[with_logger]) {
+        step.push_back(run.step_us());
+        rtf.push_back(static_cast<double>(run.steps) * model.control_period_s / run.loop_wall_s);
+      }
+      const auto to_finished = std::count_if(runs[with_logger].begin(), runs[with_logger].end(),
+                                             [](const LockstepRun& run) { return run.timed_to_finished; });
+      const std::string how = how_prefix + "the plant's loop wall time (its running to stopping reports on trep/lifecycle, "
+                              "DDS source timestamps) / the run's " + std::to_string(runs[with_logger].front().steps) +
+                              " periods (metrics.json)" +
+                              (to_finished > 0 ? "; " + std::to_string(to_finished) + " of " +
+                                                     std::to_string(runs[with_logger].size()) +
+                                                     " runs timed to the finished report (their stopping report was "
+                                                     "replaced before it was sent): an upper bound"
+                                               : std::string());
+      figures[step_name][key] = scalar_figure(spread_of(step), "us", with_logger, Target::none(), how);
+      figures[rtf_name][key] =
+          scalar_figure(spread_of(rtf), "", with_logger, rtf_target, "simulated time / the plant's loop wall time");
+    }
+  };
+  if (options.wants("lockstep"))
+    lockstep_figures(lockstep, lockstep_error, "lockstep_step_us", "lockstep_rtf", "",
+                     Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"));
+  if (options.wants("composed"))
+    lockstep_figures(composed, composed_error, "composed_lockstep_step_us", "composed_lockstep_rtf",
+                     "--deployment composed (trajectory, controller, plant and, logger_on, the logger in one trep_composed "
+                     "process): ",
+                     Target::at_least(kComposedRtfTarget, "issue 12, part 3"));
   const auto all_reps = [&](std::size_t n) { return n == static_cast<std::size_t>(reps); };
   if (all_reps(local.size()) && all_reps(variants[0].rtt_us.size()) && all_reps(variants[2].rtt_us.size()) &&
       all_reps(lockstep[0].size()) && all_reps(lockstep[1].size())) {
@@ -1761,9 +1821,9 @@ int main(int argc, char** argv) {
                  "SCHED_FIFO priority of the real-time plant (controller one below; default 80; 0: normal scheduling)")
       ->check(CLI::Range(0, 98));
   app.add_option("--only", options.only,
-                 "run only these parts: plant, law, pingpong, lockstep, security, mcap, recorder, realtime, bridge, sweep, live_view "
+                 "run only these parts: plant, law, pingpong, lockstep, composed, security, mcap, recorder, realtime, bridge, sweep, live_view "
                  "(comma-separated)")
-      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "security", "mcap", "recorder", "realtime", "bridge", "sweep", "live_view"}))
+      ->check(CLI::IsMember({"plant", "law", "pingpong", "lockstep", "composed", "security", "mcap", "recorder", "realtime", "bridge", "sweep", "live_view"}))
       ->delimiter(',');
   std::string role, reliability = "reliable";
   int command_readers = 1;
