@@ -410,11 +410,13 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   const std::size_t scene_row = table.size();
   const bool scene = config.logger && config.scene.enabled;
   if (scene) {
-    // Beside the logger too: it reads the states best-effort, and its updates go into the log.
+    // On the logger's host: it reads the states best-effort, and its updates go into the log. It
+    // stops in the first wave, before the logger (which then has its last update): in the last
+    // wave its exit would wait out a killed logger's acknowledgments after the first wave did.
     table.push_back({"scene", "trep_scene",
                      command("tools/scene/trep_scene", {"--every", std::to_string(config.scene.every), "--start-timeout",
                                                         fmt::format("{}", config.start_timeout_s)}),
-                     false, false, true, "logger"});
+                     false, false, false, "logger"});
   }
   std::vector<std::string> trajectory_args;
   if (config.radius_m) trajectory_args = {"--radius", fmt::format("{:.17g}", *config.radius_m)};

@@ -34,9 +34,11 @@ int run_scene(const model::ModelParams& params, const SceneOptions& options, con
     std::mutex mutex;
     SceneBuilder builder(params, SceneLook{}, options.path_points);
     foxglove::SceneUpdate update;
-    std::atomic<std::uint64_t> published{0}, unwritten{0};
-    std::int64_t build_ns = 0, write_ns = 0;  // under the mutex
-    std::uint64_t last_seq = 0;
+    // Atomics, so that the stop never waits for a write in flight (one to a killed reader's port
+    // blocks up to a second in Fast DDS's port health check).
+    std::atomic<std::uint64_t> published{0}, unwritten{0}, last_seq{0};
+    std::atomic<std::int64_t> build_ns{0}, write_ns{0};
+    std::atomic<bool> stopping{false};
     dds::Writer<foxglove::SceneUpdate, foxglove::SceneUpdatePubSubType> writer(
         participant, topics::kScene.name, topics::kScene.writer_profile,
         new SceneUpdateType(update_bytes_bound(options.path_points, static_cast<std::size_t>(options.reference_points))));
@@ -55,7 +57,7 @@ int run_scene(const model::ModelParams& params, const SceneOptions& options, con
     dds::Reader<PlantState, PlantStatePubSubType> state_reader(
         participant, topics::kPlantState.name, dds::kStreamBestEffortReaderProfile,
         [&](const PlantState& s, const eprosima::fastdds::dds::SampleInfo&) {
-          if (s.seq() % options.every != 0) return;
+          if (s.seq() % options.every != 0 || stopping) return;
           std::lock_guard<std::mutex> lock(mutex);
           const auto t0 = std::chrono::steady_clock::now();
           builder.build({s.seq(), s.stamp_s(), s.base_x_m(), model::Vec3(s.q()[0], s.q()[1], s.q()[2])}, update);
@@ -81,13 +83,11 @@ int run_scene(const model::ModelParams& params, const SceneOptions& options, con
                  options.path_points);
     lifecycle.report(LifecycleState::LIFECYCLE_READY, fmt::format("drawing every {} states", options.every));
     Shutdown::wait();
+    stopping = true;
     lifecycle.report(LifecycleState::LIFECYCLE_STOPPING, "drawing no more");
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      const double n = std::max<double>(1.0, static_cast<double>(published.load() + unwritten.load()));
-      spdlog::info("scene: {} updates published, last seq {}; per update {:.0f} us to build, {:.0f} us to write", published.load(),
-                   last_seq, build_ns / n / 1e3, write_ns / n / 1e3);
-    }
+    const double n = std::max<double>(1.0, static_cast<double>(published.load() + unwritten.load()));
+    spdlog::info("scene: {} updates published, last seq {}; per update {:.0f} us to build, {:.0f} us to write", published.load(),
+                 last_seq.load(), static_cast<double>(build_ns.load()) / n / 1e3, static_cast<double>(write_ns.load()) / n / 1e3);
     dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, writer);
     lifecycle.report(LifecycleState::LIFECYCLE_FINISHED,
                      fmt::format("{} scene updates published{}", published.load(),
