@@ -111,7 +111,9 @@ TEST(BadInput, BadTrajectoryPlanAndDomain) {
 }
 
 // Ctrl-C while a program waits for its peers ends it at once and cleanly (exit 0), with nothing
-// left behind; before, the controller waited out its 30 s start timeout.
+// left behind; before, the controller waited out its 30 s start timeout. "At once" is within 2 s:
+// quiet, each program ends ~150 ms after the signal; on a loaded machine Fast DDS's teardown took
+// up to 1.9 s (trep_trajectory: 1.18 s in a CI run, 1.9 s at load 9.8).
 TEST(BadInput, CtrlCWhileWaitingForPeersEndsAtOnce) {
   constexpr int kDomain = 91;
   DomainShmGuard shm{kDomain};
@@ -132,7 +134,7 @@ TEST(BadInput, CtrlCWhileWaitingForPeersEndsAtOnce) {
     p.send_signal(SIGINT);
     const auto status = p.wait_for(std::chrono::seconds(5));
     ASSERT_TRUE(status) << argv[0];
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(1000)) << argv[0];
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(2000)) << argv[0];
     EXPECT_EQ(*status, 0) << argv[0] << ": " << read_file(dir.file("err"));
   }
   EXPECT_TRUE(processes_on_domain(kDomain).empty());

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "trep/components/app.hpp"
+#include "trep/components/dds.hpp"
 #include "trep/components/exit_guard.hpp"
 #include "trep/components/log.hpp"
 #include "trep/components/shutdown.hpp"
@@ -139,6 +140,11 @@ int main(int argc, char** argv) {
   auto formatter = std::make_unique<spdlog::pattern_formatter>();
   formatter->add_flag<ComponentFlag>('*').set_pattern("[%H:%M:%S.%e] [%*] %^%l%$: %v");
   spdlog::default_logger()->set_formatter(std::move(formatter));
+
+  // Every generated type's constructor registers all types with Fast DDS's TypeObjectFactory,
+  // whose singleton and maps are not made for a first use from several threads at once: done
+  // here, before any component thread (the suspect of the container's rare start-up SIGSEGV).
+  trep::dds::register_idl_types();
 
   std::mutex mutex;
   std::condition_variable ended;
