@@ -181,17 +181,24 @@ inline constexpr std::chrono::milliseconds kAcknowledgmentBudget{1000};
 std::chrono::steady_clock::time_point exit_acknowledgment_deadline(std::chrono::milliseconds budget);
 
 // Waits until every reliable reader of each writer acknowledged what it was sent, all within the
-// process's one exit budget (exit_acknowledgment_deadline); false if some did not.
+// process's one exit budget (exit_acknowledgment_deadline); false if some did not. In short slices:
+// Fast DDS starts a wait's timeout once it holds the writer's lock, which a write to a killed
+// reader's shared-memory port holds for up to a second (the port's health check), so one long
+// wait could end a second past the budget.
 template <class... Writers>
 bool wait_for_acknowledgments(std::chrono::milliseconds budget, Writers&... writers) {
+  constexpr std::chrono::milliseconds kSlice{20};
   const auto deadline = exit_acknowledgment_deadline(budget);
   auto left = [&] {
     return std::max(std::chrono::milliseconds(0),
                     std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
   };
-  bool all = true;
-  ((all = writers.wait_for_acknowledgments(left()) && all), ...);
-  return all;
+  for (;;) {
+    bool all = true;
+    ((all = writers.wait_for_acknowledgments(std::min(kSlice, left())) && all), ...);
+    if (all) return true;
+    if (left().count() == 0) return false;
+  }
 }
 
 // The graph's processes a process waits for before its first sample: `peers` (participant names,
