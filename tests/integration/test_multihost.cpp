@@ -166,7 +166,9 @@ TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
   ASSERT_EQ(run.control.status, 0) << run.control.err;
   ASSERT_TRUE(run.robot_status.has_value());
   EXPECT_EQ(*run.robot_status, 0) << run.robot_err;
-  EXPECT_NE(run.control_metrics.find("\"late_periods\""), std::string::npos) << run.control_metrics;
+  // Its late periods are reported: the plant's summary counts them always, metrics.json has
+  // late_periods only when there were some (none is a possible outcome over a quiet link: seen in CI).
+  EXPECT_NE(run.robot_err.find("late commands "), std::string::npos) << run.robot_err;
   EXPECT_NE(run.control.err.find("real-time"), std::string::npos);
 }
 
