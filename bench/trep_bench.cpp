@@ -1036,16 +1036,15 @@ RealtimeRun run_realtime_once(const fs::path& build_dir, const trep::dds::DdsOpt
   const trep::bench::CirclePlan plan = trep::bench::circle_plan(seconds);
   std::ofstream(tmp.file("plan.yaml")) << plan.yaml;
   // The scenario's graph with its logger (whose log has every state's source timestamp), in real time.
-  std::ofstream(tmp.file("deploy.yaml"))
-      << "model: model/trep_r.yaml\nqos: " << dds.qos_file << "\nclock: realtime\nrt_priority: " << rt_priority
-      << "\nplant: sim\noutput_dir: " << tmp.path() << "\ntrajectory: {plan: " << tmp.file("plan.yaml")
-      << "}\nlogger: {enabled: true}\nplots: false\nrun_timeout_s: " << plan.duration_s * 3 + 60 << "\nruns:\n";
-  for (const std::string& law : laws) {
-    std::ofstream(tmp.file("deploy.yaml"), std::ios::app)
-        << "  - law: " << law << "\n    allow_safe_stop: true\n" << (law == "pivs_sr" ? "    friction: identified\n" : "");
+  {
+    std::ofstream config(tmp.file("deploy.yaml"));
+    config << "model: model/trep_r.yaml\nqos: " << dds.qos_file << "\nclock: realtime\nrt_priority: " << rt_priority
+           << "\nplant: sim\noutput_dir: " << tmp.path() << "\ntrajectory: {plan: " << tmp.file("plan.yaml")
+           << "}\nlogger: {enabled: true}\nplots: false\nrun_timeout_s: " << plan.duration_s * 3 + 60 << "\nruns:\n";
+    for (const std::string& law : laws)
+      config << "  - law: " << law << "\n    allow_safe_stop: true\n" << (law == "pivs_sr" ? "    friction: identified\n" : "");
+    if (std::find(laws.begin(), laws.end(), "pivs_sr") != laws.end()) config << "friction_identification: {from_run: pivs}\n";
   }
-  if (std::find(laws.begin(), laws.end(), "pivs_sr") != laws.end())
-    std::ofstream(tmp.file("deploy.yaml"), std::ios::app) << "friction_identification: {from_run: pivs}\n";
   const double launch_s = static_cast<double>(laws.size()) * (plan.duration_s + 10);
   std::optional<trep::ChildProcess> stress;
   if (loaded) {
