@@ -274,16 +274,24 @@ void measured(json& figures, const std::vector<std::string>& path, const Target&
 
 // DDS ping-pong: the lockstep loop's round trip without the plant and the law
 
-enum class Delivery { Reliable, BestEffort };
-const char* delivery_name(Delivery d) { return d == Delivery::Reliable ? "reliable" : "best_effort"; }
+// BestEffortLoop: the loop's own readers (controller's state, plant's command) best-effort, the
+// logger's reliable (the lockstep transport `best_effort`, which resends by seq).
+enum class Delivery { Reliable, BestEffort, BestEffortLoop };
+const char* delivery_name(Delivery d) {
+  return d == Delivery::Reliable ? "reliable" : d == Delivery::BestEffort ? "best_effort" : "best_effort_loop";
+}
 Delivery parse_delivery(const std::string& name) {
   if (name == "reliable") return Delivery::Reliable;
   if (name == "best_effort") return Delivery::BestEffort;
-  throw std::invalid_argument("--reliability: expected reliable or best_effort, got '" + name + "'");
+  if (name == "best_effort_loop") return Delivery::BestEffortLoop;
+  throw std::invalid_argument("--reliability: expected reliable, best_effort or best_effort_loop, got '" + name + "'");
 }
-// The graph's reader profile of the per-period topics (best-effort: the observer's profile on every reader).
+// The graph's reader profile of the per-period topics for the loop's readers and for the logger's.
 const char* stream_reader_profile(Delivery d) {
   return d == Delivery::Reliable ? trep::topics::kPlantState.reader_profile : trep::dds::kStreamBestEffortReaderProfile;
+}
+const char* observer_reader_profile(Delivery d) {
+  return d == Delivery::BestEffort ? trep::dds::kStreamBestEffortReaderProfile : trep::topics::kPlantState.reader_profile;
 }
 
 using StateWriter = trep::dds::Writer<trep::PlantState, trep::PlantStatePubSubType>;
@@ -318,9 +326,9 @@ int run_logger_role(trep::dds::DdsOptions dds, Delivery delivery) {
   dds.identity = "trep_logger";
   trep::dds::Participant participant("trep_bench_logger", dds);
   std::atomic<std::uint64_t> received{0};
-  StateReader states(participant, trep::topics::kPlantState.name, stream_reader_profile(delivery),
+  StateReader states(participant, trep::topics::kPlantState.name, observer_reader_profile(delivery),
                      [&](const trep::PlantState&, const auto&) { ++received; });
-  CommandReader commands(participant, trep::topics::kCommand.name, stream_reader_profile(delivery),
+  CommandReader commands(participant, trep::topics::kCommand.name, observer_reader_profile(delivery),
                          [&](const trep::JointCommand&, const auto&) { ++received; });
   trep::Shutdown::wait();
   return 0;
@@ -380,7 +388,7 @@ class PingPongPlant {
         continue;
       }
       // Reliable delivery loses nothing once the first answer came: a stall there is an error.
-      if (current_ == 0 || delivery_ == Delivery::BestEffort) {
+      if (current_ == 0 || delivery_ != Delivery::Reliable) {
         resent_[current_] = true;
         ++resends_;
         send(current_);
@@ -806,7 +814,7 @@ struct LoopNotTimed : std::runtime_error {
 };
 
 LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                                 const Viewer& watched_by, bool composed) {
+                                 const Viewer& watched_by, bool composed, const char* transport) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -816,6 +824,7 @@ LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::Dds
                                    tmp.file("out"), "--no-plots", "--log-level", "warn"};
   if (!with_logger) argv.push_back("--no-logger");
   if (composed) argv.insert(argv.end(), {"--deployment", "composed"});
+  argv.insert(argv.end(), {"--lockstep-transport", transport});
   if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
   std::optional<trep::ChildProcess> viewer;
   if (watched_by.live_view) {
@@ -854,10 +863,10 @@ LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::Dds
 
 // One timed run; a run the observer could not time is run again (twice at most), said on stderr.
 LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                              const Viewer& watched_by = {}, bool composed = false) {
+                              const Viewer& watched_by = {}, bool composed = false, const char* transport = "reliable") {
   for (int attempt = 1;; ++attempt) {
     try {
-      return run_lockstep_attempt(build_dir, base, with_logger, watched_by, composed);
+      return run_lockstep_attempt(build_dir, base, with_logger, watched_by, composed, transport);
     } catch (const LoopNotTimed& e) {
       if (attempt == 3) throw;
       progress(std::string(e.what()) + ": the same run again");
@@ -1242,9 +1251,11 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   std::vector<Variant> variants = {{Delivery::Reliable, false, {}, {}},
                                    {Delivery::BestEffort, false, {}, {}},
                                    {Delivery::Reliable, true, {}, {}},
-                                   {Delivery::BestEffort, true, {}, {}}};
+                                   {Delivery::BestEffort, true, {}, {}},
+                                   {Delivery::BestEffortLoop, true, {}, {}}};
   std::size_t sample_bytes = 0;
   std::vector<LockstepRun> lockstep[2];  // logger off, on
+  std::vector<LockstepRun> lockstep_best_effort[2];  // the same runs, --lockstep-transport best_effort
   std::vector<LockstepRun> composed[2];  // the same runs, composed: logger off, on
   std::optional<std::string> pingpong_error, lockstep_error, security_error, composed_error;
   // DDS Security's cost: the reliable ping-pong and the lockstep run with the logger, secure, next
@@ -1298,7 +1309,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
       local.push_back(std::move(run));
     }
     if (options.wants("pingpong") && !pingpong_error) {
-      progress("DDS ping-pong (4 variants)" + of);
+      progress("DDS ping-pong (5 variants)" + of);
       try {
         for (Variant& v : variants) {
           const PingPongRun run = run_pingpong_once(options, domain(0), v.delivery, v.logger_role, self.string());
@@ -1321,9 +1332,12 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
     }
     if (options.wants("lockstep") && !lockstep_error) {
       try {
+        // The two transports next to each other, so the machine's load touches them alike.
         for (const bool with_logger : {false, true}) {
-          progress(std::string("lockstep scenario (pivs) through trep_launch, logger ") + (with_logger ? "on" : "off") + of);
+          progress(std::string("lockstep scenario (pivs) through trep_launch, reliable and best-effort loop, logger ") +
+                   (with_logger ? "on" : "off") + of);
           lockstep[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger));
+          lockstep_best_effort[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger, {}, false, "best_effort"));
         }
       } catch (const std::exception& e) {
         lockstep_error = failure(e);
@@ -1405,9 +1419,10 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
             how + (v.logger_role ? "; a logger-role participant also reads state and command (the state writer's "
                                    "matched readers of a run with the logger: controller and logger)"
                                  : "; the state writer's only reader is the controller's (a run without the logger)") +
-                (v.delivery == Delivery::BestEffort ? "; best-effort readers (resends after a loss: " +
-                                                          number_text(spread_of(v.resends).max) + " at most)"
-                                                    : ""));
+                (v.delivery == Delivery::Reliable ? ""
+                 : std::string(v.delivery == Delivery::BestEffort ? "; best-effort readers"
+                                                                  : "; the loop's readers best-effort, the logger's reliable") +
+                       " (resends after a loss: " + number_text(spread_of(v.resends).max) + " at most)"));
       }
       for (const Delivery d : {Delivery::Reliable, Delivery::BestEffort}) {
         const Variant& raw = variants[d == Delivery::Reliable ? 0 : 1];
@@ -1452,9 +1467,14 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
           scalar_figure(spread_of(rtf), "", with_logger, rtf_target, "simulated time / the plant's loop wall time");
     }
   };
-  if (options.wants("lockstep"))
-    lockstep_figures(lockstep, lockstep_error, "lockstep_step_us", "lockstep_rtf", "",
-                     Target::at_least(10, "issue 12, for the faster lockstep transport of its part 2; this is today's"));
+  if (options.wants("lockstep")) {
+    lockstep_figures(lockstep, lockstep_error, "lockstep_step_us", "lockstep_rtf", "the reliable loop (the default): ",
+                     Target::none());
+    lockstep_figures(lockstep_best_effort, lockstep_error, "lockstep_best_effort_step_us", "lockstep_best_effort_rtf",
+                     "--lockstep-transport best_effort (the loop's readers best-effort, resend by seq; the logger's and "
+                     "the launcher's readers reliable): ",
+                     Target::at_least(10, "issue 12, the faster lockstep transport of its part 2"));
+  }
   if (options.wants("composed"))
     lockstep_figures(composed, composed_error, "composed_lockstep_step_us", "composed_lockstep_rtf",
                      "--deployment composed (trajectory, controller, plant and, logger_on, the logger in one trep_composed "

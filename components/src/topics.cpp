@@ -4,6 +4,7 @@
 #include <trepPubSubTypes.h>
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace trep::topics {
 
@@ -57,6 +58,20 @@ bool read_by(const Topic& topic, const std::string& process) {
 }
 bool written_by(const Topic& topic, const std::string& process) {
   return listed(topic.written_by, process.substr(0, process.find('@')));
+}
+
+LoopTransport parse_loop_transport(const std::string& name) {
+  if (name == "reliable") return LoopTransport::Reliable;
+  if (name == "best_effort") return LoopTransport::BestEffort;
+  throw std::invalid_argument("unknown lockstep transport '" + name + "' (known: reliable, best_effort)");
+}
+
+const char* loop_transport_name(LoopTransport transport) {
+  return transport == LoopTransport::Reliable ? "reliable" : "best_effort";
+}
+
+const char* loop_reader_profile(LoopTransport transport) {
+  return transport == LoopTransport::Reliable ? dds::kStreamReaderProfile : dds::kStreamBestEffortReaderProfile;
 }
 
 const char* role_name(Role role) { return role == Role::Stream ? "stream" : "latched"; }

@@ -26,6 +26,9 @@ void add_controller_flags(CLI::App& app, ControllerFlags& flags) {
       ->check(integer_in(0, 99));
   app.add_option("--start-timeout", flags.start_timeout_s, "seconds to wait for those readers (default 30)")
       ->check(positive_up_to(kMaxStartTimeoutS, "s"));
+  app.add_option("--loop-transport", flags.loop_transport,
+                 "how the state reader takes the plant's states: reliable (default), or best_effort (a lockstep plant "
+                 "resends a state whose answer did not come; a repeated seq gets the same command again)");
 }
 
 int run_controller(const CommonOptions& common, const ControllerFlags& flags) {
@@ -40,6 +43,11 @@ int run_controller(const CommonOptions& common, const ControllerFlags& flags) {
   options.estimate_readers = flags.estimate_readers;
   options.start_timeout_s = flags.start_timeout_s;
   options.peers = dds::parse_peers(flags.peers, "--peers");
+  try {
+    options.loop_transport = topics::parse_loop_transport(flags.loop_transport);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--loop-transport: ") + e.what());
+  }
   // After every check, before the first DDS thread: they all inherit the policy.
   if (flags.rt_priority > 0) log_realtime(enter_realtime(flags.rt_priority), flags.rt_priority);
   ControllerNode node(model.params, options, common.dds());

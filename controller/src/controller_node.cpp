@@ -32,7 +32,7 @@ struct ControllerNode::Impl {
         estimate_writer(participant, topics::kBaseEstimate.name, topics::kBaseEstimate.writer_profile),
         plan_reader(participant, topics::kTrajectory.name, topics::kTrajectory.reader_profile,
                     [this](const TrajectoryPlan& msg, const auto&) { on_plan(msg); }),
-        state_reader(participant, topics::kPlantState.name, topics::kPlantState.reader_profile,
+        state_reader(participant, topics::kPlantState.name, topics::loop_reader_profile(o.loop_transport),
                      [this](const PlantState& msg, const auto&) { on_state(msg); }) {
     diagnostics.law(law_name(options.law));
     diagnostics.b_b(law_b_b(options.law, options.params));
@@ -103,6 +103,15 @@ struct ControllerNode::Impl {
 
   // Computes the answer under `lock` (held on entry and on return), then writes it without.
   void answer(const PlantState& msg, std::unique_lock<std::mutex>& lock) {
+    // A state the plant sent again (its answer was lost, or late): the same command again, the law
+    // and the estimator not stepped twice. (A writer's samples arrive in order, best-effort too.)
+    if (answered > 0 && msg.seq() == command.seq()) {
+      ++repeated_answers;
+      lock.unlock();
+      command_writer.write(command);
+      lock.lock();
+      return;
+    }
     const model::RobotState state = convert::to_robot_state(msg);
     const double plan_time_s = msg.stamp_s() - plan->t_origin_s;
     const TaskReference ref = trajectory::evaluate(*plan, plan_time_s);
@@ -188,6 +197,7 @@ struct ControllerNode::Impl {
   std::uint64_t rejected_plans = 0;
   std::uint64_t rejected_states = 0;  // non-finite, never answered
   std::uint64_t answered = 0;
+  std::uint64_t repeated_answers = 0;  // to states sent again
   // Declaration order = construction order: writers exist before readers can call back.
   dds::Participant participant;
   lifecycle::Reporter lifecycle;
@@ -268,8 +278,9 @@ int ControllerNode::run_answering() {
                e.stiffness_n_m, e.damping_n_s_m, e.natural_frequency_hz, e.damping_ratio, e.samples,
                e.valid ? "" : ", not yet valid");
   std::lock_guard<std::mutex> lock(impl.mutex);
-  spdlog::info("stopping: answered {} states, {} guard activations, {} non-finite states rejected{}", impl.answered,
-               impl.guard_count, impl.rejected_states, dds::undecodable_note());
+  spdlog::info("stopping: answered {} states, {} guard activations, {} non-finite states rejected, {} resent states answered "
+               "again{}",
+               impl.answered, impl.guard_count, impl.rejected_states, impl.repeated_answers, dds::undecodable_note());
   const int code = impl.rejected_plans > 0 ? 2 : 0;
   if (code != 0) impl.lifecycle.report(LifecycleState::LIFECYCLE_FAILED, fmt::format("{} malformed plans refused", impl.rejected_plans));
   exit_if_teardown_hangs(code);

@@ -108,7 +108,7 @@ void check_deployment(const std::string& deployment, const LaunchConfig& config)
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "lockstep", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "sweep", "logger", "live_view", "scene", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -120,6 +120,20 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     if (const std::string problem = dds::graph_id_problem(c.graph); !problem.empty()) doc["graph"].fail(problem);
   }
   c.clock = doc.has("clock") ? doc["clock"].as_choice({"lockstep", "realtime"}) : "lockstep";
+  if (doc.has("lockstep")) {
+    const config::Node l = doc["lockstep"];
+    l.expect_only({"transport", "resend_after_s", "lose_every"});
+    if (l.has("transport")) c.lockstep.transport = l["transport"].as_choice({"reliable", "best_effort"});
+    if (l.has("resend_after_s")) {
+      c.lockstep.resend_after_s = l["resend_after_s"].as_in(0, kMaxStartTimeoutS);
+    }
+    if (l.has("lose_every")) {
+      c.lockstep.lose_every = l["lose_every"].as_int_in(0, 1000000);
+      if (c.lockstep.lose_every == 1) l["lose_every"].fail("expected 0 (off) or at least 2");
+      if (c.lockstep.lose_every > 0 && c.lockstep.resend_after_s == 0.0)
+        l["lose_every"].fail("with resend_after_s: 0 the first lost sample would stall the run");
+    }
+  }
   c.rt_priority = static_cast<int>(doc.get_int("rt_priority", 80));
   if (c.rt_priority != 0 && (c.rt_priority < 2 || c.rt_priority > 98)) doc["rt_priority"].fail("expected 0 (off) or 2..98");
   c.plant = doc.get_string("plant", "sim");

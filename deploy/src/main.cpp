@@ -36,6 +36,11 @@ int main(int argc, char** argv) {
   app.add_option("--deployment", deployment,
                  "processes (one per component, default) or composed (logger, trajectory, controller and plant in one "
                  "container process; overrides deployment)");
+  std::string lockstep_transport;
+  app.add_option("--lockstep-transport", lockstep_transport,
+                 "lockstep runs: how the controller and the plant read each other, reliable or best_effort (a lost "
+                 "sample is resent by seq; overrides lockstep.transport)")
+      ->check(CLI::IsMember({"reliable", "best_effort"}));
   app.add_option("--plant", plant, "the plant process: " + trep::deploy::plant_keys() + " (overrides plant)");
   app.add_option("--device", device, "hw: emulator (start trep_robot_emulator too) or robot (overrides hw.emulator)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")
@@ -176,6 +181,7 @@ int main(int argc, char** argv) {
     } else if (!host.empty()) {
       throw std::invalid_argument("--host: " + config_file + " places no process on hosts (hosts:)");
     }
+    if (!lockstep_transport.empty()) config.lockstep.transport = lockstep_transport;
     if (!deployment.empty()) config.deployment = deployment;
     try {
       trep::deploy::check_deployment(config.deployment, config);

@@ -428,12 +428,21 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
   // The other half of a real-time loop: scheduled like the plant (one step below it).
   if (clock == "realtime" && config.rt_priority > 0)
     controller_args.insert(controller_args.end(), {"--rt-priority", std::to_string(config.rt_priority - 1)});
+  // The loop's transport: lockstep only (in real time a resent state would be a late one).
+  const bool lockstep = clock == "lockstep";
+  const std::string loop_transport = lockstep ? config.lockstep.transport : "reliable";
+  controller_args.insert(controller_args.end(), {"--loop-transport", loop_transport});
   const std::size_t controller_row = table.size();
   table.push_back({"controller", dds::kControllerParticipant, command("controller/trep_controller", controller_args), false,
                    false, false, "controller"});
 
   std::vector<std::string> plant_args = {"--clock", clock, "--start-timeout", fmt::format("{}", config.start_timeout_s),
-                                         "--rt-priority", std::to_string(config.rt_priority)};
+                                         "--rt-priority", std::to_string(config.rt_priority), "--loop-transport",
+                                         loop_transport};
+  if (lockstep && config.lockstep.resend_after_s)
+    plant_args.insert(plant_args.end(), {"--resend-after", fmt::format("{:.17g}", *config.lockstep.resend_after_s)});
+  if (lockstep && config.lockstep.lose_every > 0)
+    plant_args.insert(plant_args.end(), {"--lose-every", std::to_string(config.lockstep.lose_every)});
   if (plant.hardware) {
     const HwConfig& hw = config.hw;
     std::string robot = hw.robot, bind = hw.bind;

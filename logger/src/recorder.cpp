@@ -124,6 +124,7 @@ class TopicRecorder : public fdds::DataReaderListener {
       const std::uint64_t received = to_ns(info.reception_timestamp);
       std::lock_guard<std::mutex> lock(writer_mutex_);
       count_sequence(info.sample_identity);
+      if (repeated(info.sample_identity.writer_guid())) continue;
       const std::uint64_t log_ns = sim_clock_ != nullptr ? sim_clock_->log_time_ns(sample_.bytes, stamped_)
                                    : received != 0     ? received
                                                        : wall_ns();
@@ -135,6 +136,9 @@ class TopicRecorder : public fdds::DataReaderListener {
   std::uint32_t received() const { return sequence_; }
   // Samples missing between the first and the last one received from each writer.
   std::uint64_t missed() const { return missed_; }
+  // Samples left out as copies of the previous one (the same bytes from the same writer):
+  // a lockstep plant resends a state whose answer did not come, and the controller its answer.
+  std::uint64_t repeated() const { return repeated_; }
   // Samples a writer had published before the first one recorded (it started before the match).
   std::uint64_t before_first() const { return before_first_; }
   // Writers whose samples were recorded (call under the writer mutex).
@@ -153,6 +157,20 @@ class TopicRecorder : public fdds::DataReaderListener {
     if (seq > last->second) last->second = seq;
   }
 
+  // A writer's exact repeat of its previous sample of a per-period type (the same seq, the same
+  // bytes) is a resend by the application: a lockstep plant resends a state whose answer did not
+  // come, the controller its answer to it. Logged once.
+  bool repeated(const eprosima::fastrtps::rtps::GUID_t& writer) {
+    if (stamped_ != Stamped::SeqStamp) return false;
+    auto [last, first] = last_payload_.try_emplace(writer, sample_.bytes);
+    if (first || last->second != sample_.bytes) {
+      last->second = sample_.bytes;
+      return false;
+    }
+    ++repeated_;
+    return true;
+  }
+
   const std::string topic_;
   const bool latched_;
   const std::uint16_t channel_;
@@ -163,7 +181,8 @@ class TopicRecorder : public fdds::DataReaderListener {
   RawSample sample_;
   std::uint32_t sequence_ = 0;  // MCAP sequence: per channel, from 0
   std::map<eprosima::fastrtps::rtps::GUID_t, std::uint64_t> last_sequence_;  // per writer
-  std::uint64_t missed_ = 0, before_first_ = 0;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::vector<std::uint8_t>> last_payload_;  // per writer
+  std::uint64_t missed_ = 0, before_first_ = 0, repeated_ = 0;
 };
 
 }  // namespace
@@ -284,6 +303,9 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
     std::map<std::string, std::string> sources;
     for (const auto& r : recorders) sources[r->topic()] = std::to_string(r->writers());
     writer.add_metadata(kSourcesMetadata, sources);
+    std::map<std::string, std::string> resent;
+    for (const auto& r : recorders) resent[r->topic()] = std::to_string(r->repeated());
+    writer.add_metadata(kResentMetadata, resent);
     writer.close();
   }
   std::uint64_t total = 0, missed = 0;
@@ -296,6 +318,7 @@ int run_recorder(const RecorderOptions& options, const dds::DdsOptions& dds_opti
     std::string note;
     if (r->missed()) note += fmt::format("  ({} missed)", r->missed());
     if (r->before_first()) note += fmt::format("  ({} published before the first recorded)", r->before_first());
+    if (r->repeated()) note += fmt::format("  ({} resent copies logged once)", r->repeated());
     std::printf("logger:   %-32s %8u%s\n", r->topic().c_str(), r->received(), note.c_str());
   }
   if (missed > 0) std::printf("logger: %llu samples missed\n", static_cast<unsigned long long>(missed));

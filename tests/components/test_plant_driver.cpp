@@ -2,6 +2,7 @@
 // scripted controller: deadline, hold, watchdog, stale and out-of-order commands, run end.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -472,6 +473,70 @@ TEST(PeriodicDriver, LockstepStallIsAFault) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
   EXPECT_EQ(r.periods, 1u);
   EXPECT_NE(r.fault.find("no command answering state 1"), std::string::npos) << r.fault;
+}
+
+// A best-effort loop: the first copy of some states (or of their answers) never arrives; the
+// controller answers every copy it gets, a repeated one with the same command.
+class LossySink : public StateSink {
+ public:
+  LossySink(Mailbox& mailbox, std::vector<std::uint64_t> lost) : mailbox_(mailbox), lost_(std::move(lost)) {}
+  bool publish(const StateReport& r) override {
+    reports.push_back(r);
+    const auto lost = std::find(lost_.begin(), lost_.end(), r.seq);
+    if (lost != lost_.end()) {
+      lost_.erase(lost);
+      return true;
+    }
+    mailbox_.put(r.seq, torque(r.seq + 1.0));
+    return true;
+  }
+  std::vector<StateReport> reports;
+
+ private:
+  Mailbox& mailbox_;
+  std::vector<std::uint64_t> lost_;
+};
+
+TEST(PeriodicDriver, LockstepResendsAStateWhoseAnswerDidNotComeAndStepsOnceOnIt) {
+  FakeBackend backend(sim_caps(), 0.0);
+  Mailbox mailbox;
+  LossySink sink(mailbox, {2, 4, 4});  // state 4 is lost twice
+  DriverOptions options = lockstep(5.0, 0.006);
+  options.resend_after_s = 0.005;
+  PeriodicDriver driver(backend, params(), options, sink);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunReport r = driver.run_lockstep(mailbox);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s) << "each resend comes after 5 ms, not after the stall";
+  EXPECT_TRUE(r.completed) << r.fault;
+  EXPECT_EQ(r.resent_states, 3u);
+  ASSERT_EQ(backend.applied.size(), 6u) << "one step per period, however many copies went out";
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(backend.applied[k].tau_nm, Vec3::Constant(k + 1.0));
+  std::vector<std::uint64_t> seqs;
+  for (const StateReport& report : sink.reports) seqs.push_back(report.seq);
+  EXPECT_EQ(seqs, (std::vector<std::uint64_t>{0, 1, 2, 2, 3, 4, 4, 4, 5}));
+  EXPECT_EQ(sink.reports[2].sample.stamp_s, sink.reports[3].sample.stamp_s) << "a resent state is the same state";
+  EXPECT_NE(r.summary(kPeriodS).find("resent states 3"), std::string::npos) << r.summary(kPeriodS);
+}
+
+TEST(PeriodicDriver, LockstepWithoutResendALostStateIsAStall) {
+  FakeBackend backend(sim_caps(), 0.0);
+  Mailbox mailbox;
+  LossySink sink(mailbox, {2});
+  PeriodicDriver driver(backend, params(), lockstep(0.2, 0.006), sink);
+  const RunReport r = driver.run_lockstep(mailbox);
+  EXPECT_EQ(r.periods, 2u);
+  EXPECT_EQ(r.resent_states, 0u);
+  EXPECT_NE(r.fault.find("no command answering state 2"), std::string::npos) << r.fault;
+}
+
+TEST(PeriodicDriver, ANegativeOrNonFiniteResendDelayIsRefused) {
+  FakeBackend backend(sim_caps(), 0.0);
+  RecordingSink sink;
+  for (const double bad : {-1.0, std::nan(""), static_cast<double>(INFINITY)}) {
+    DriverOptions options = lockstep(1.0);
+    options.resend_after_s = bad;
+    EXPECT_THROW(PeriodicDriver(backend, params(), options, sink), std::invalid_argument) << bad;
+  }
 }
 
 TEST(PeriodicDriver, LockstepWithoutAPlanIsAFault) {

@@ -55,6 +55,20 @@ TEST(TopicCatalog, ReadersAndWritersByProcessName) {
   EXPECT_FALSE(topics::written_by(topics::kCommand, "trep_logger"));
 }
 
+TEST(TopicCatalog, TheLockstepTransportNamesItsLoopReadersProfile) {
+  EXPECT_EQ(topics::parse_loop_transport("reliable"), topics::LoopTransport::Reliable);
+  EXPECT_EQ(topics::parse_loop_transport("best_effort"), topics::LoopTransport::BestEffort);
+  EXPECT_STREQ(topics::loop_reader_profile(topics::LoopTransport::Reliable), topics::kPlantState.reader_profile);
+  EXPECT_STREQ(topics::loop_reader_profile(topics::LoopTransport::BestEffort), trep::dds::kStreamBestEffortReaderProfile);
+  EXPECT_STREQ(topics::loop_transport_name(topics::parse_loop_transport("best_effort")), "best_effort");
+  try {
+    topics::parse_loop_transport("BEST_EFFORT");
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("known: reliable, best_effort"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Inspect, YamlEncodesWhatTheGeneratedTypeDecodesAndBack) {
   const auto type = inspect::compiled_type("trep::JointCommand");
   ASSERT_TRUE(type);

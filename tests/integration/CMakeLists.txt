@@ -100,3 +100,5 @@ add_dependencies(test_sweep ${graph_programs})
 # A composed deployment (trep_composed) against the process graph (domains 210-217).
 trep_add_test(test_composed SOURCES test_composed.cpp LIBS trep_test_support LABEL integration)
 add_dependencies(test_composed ${graph_programs})
+trep_add_test(test_lockstep_transport SOURCES test_lockstep_transport.cpp LIBS trep_test_support trep_mcap trep_dds LABEL integration)
+add_dependencies(test_lockstep_transport ${graph_programs})

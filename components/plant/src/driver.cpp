@@ -70,11 +70,11 @@ std::string RunReport::summary(double period_s) const {
   std::string text = fmt::format(
       "{} {} steps in {:.3f} s wall (real-time factor {:.2f}); late commands {} ({} before the first, longest burst {}); "
       "rejected commands {} non-finite, {} wrong mode, {} unknown mode; stale {}, unexpected {}, foreign {}; failed state "
-      "writes {}; schedule restarted {} times",
+      "writes {}; schedule restarted {} times; resent states {}",
       completed ? "completed" : interrupted ? "interrupted after" : "stopped after", periods, wall_s,
       static_cast<double>(periods) * period_s / std::max(wall_s, 1e-9), gate.late, gate.late_before_first, gate.max_late_burst,
       gate.rejected_nonfinite, gate.rejected_mode, invalid_mode_commands, stale_commands, unexpected_commands, foreign_commands, publish_failures,
-      schedule_slips);
+      schedule_slips, resent_states);
   if (stop != StopReason::None) text += fmt::format("; safe stop ({}) from period {}", to_string(stop), stop_seq);
   if (!fault.empty()) text += "; fault: " + fault;
   return text;
@@ -95,6 +95,8 @@ PeriodicDriver::PeriodicDriver(Backend& backend, const model::ModelParams& param
     throw std::invalid_argument("the control period must be finite and > 0");
   if (!(options.deadline_fraction > 0 && options.deadline_fraction <= 1))
     throw std::invalid_argument("the deadline fraction must be in (0, 1]");
+  if (!(options.resend_after_s >= 0) || !std::isfinite(options.resend_after_s))
+    throw std::invalid_argument("the resend delay must be finite and >= 0");
 }
 
 void PeriodicDriver::set_run_end(double end_stamp_s) {
@@ -179,6 +181,21 @@ bool PeriodicDriver::wait_for_run_end(std::chrono::steady_clock::duration stall)
   return true;
 }
 
+bool PeriodicDriver::await_answer(CommandInbox& inbox, std::chrono::steady_clock::duration stall, Command& out) {
+  const auto give_up = std::chrono::steady_clock::now() + stall;
+  const auto resend_after = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(options_.resend_after_s));
+  for (;;) {
+    const auto now = std::chrono::steady_clock::now();
+    const auto until = options_.resend_after_s > 0 ? std::min(give_up, now + resend_after) : give_up;
+    if (inbox.wait_for(k_, until, out)) return true;
+    if (Shutdown::requested() || std::chrono::steady_clock::now() >= give_up) return false;
+    // The same state again: its seq tells the controller to repeat its answer, not to step its law.
+    publish();
+    ++report_.resent_states;
+  }
+}
+
 RunReport PeriodicDriver::run_lockstep(CommandInbox& inbox) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto stall = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -199,7 +216,7 @@ RunReport PeriodicDriver::run_lockstep(CommandInbox& inbox) {
     inbox.expect(k_);
     publish();  // no lock held: an answer may arrive inside this call (intra-process delivery)
     Command fresh;
-    if (!inbox.wait_for(k_, std::chrono::steady_clock::now() + stall, fresh)) {
+    if (!await_answer(inbox, stall, fresh)) {
       if (Shutdown::requested()) {
         report_.interrupted = true;
       } else {

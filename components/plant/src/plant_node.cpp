@@ -25,13 +25,43 @@ namespace {
 
 using StateWriter = dds::Writer<PlantState, PlantStatePubSubType>;
 
+// --lose-every N: the samples the loop loses on purpose, each period's first copy only (the resend
+// gets through). Period k loses its state when k % N == N / 2 and its answer when k % N == 0, k > 0.
+class Losses {
+ public:
+  explicit Losses(std::uint64_t every) : every_(every) {}
+  // Loop thread.
+  bool lose_state(std::uint64_t seq) {
+    if (every_ == 0 || seq % every_ != every_ / 2 || seq == last_state_) return false;
+    last_state_ = seq;
+    ++states_;
+    return true;
+  }
+  // Listener thread.
+  bool lose_answer(std::uint64_t seq) {
+    if (every_ == 0 || seq == 0 || seq % every_ != 0 || seq == last_answer_.load()) return false;
+    last_answer_ = seq;
+    ++answers_;
+    return true;
+  }
+  std::string summary() const {
+    return every_ == 0 ? std::string() : fmt::format("; lost on purpose (--lose-every {}): {} states, {} answers", every_, states_.load(), answers_.load());
+  }
+
+ private:
+  const std::uint64_t every_;
+  std::uint64_t last_state_ = 0;
+  std::atomic<std::uint64_t> last_answer_{0}, states_{0}, answers_{0};
+};
+
 // The driver's reports as trep/plant/state samples. Called on the loop's thread only.
 class DdsStateSink : public StateSink {
  public:
-  DdsStateSink(StateWriter& writer, Source source) : writer_(writer) {
+  DdsStateSink(StateWriter& writer, Source source, Losses& losses) : writer_(writer), losses_(losses) {
     msg_.source(source == Source::Hardware ? PLANT_HARDWARE : PLANT_SIMULATED);
   }
   bool publish(const StateReport& r) override {
+    if (losses_.lose_state(r.seq)) return true;
     msg_.seq(r.seq);
     msg_.stamp_s(r.sample.stamp_s);
     convert::fill_plant_state(r.sample.state, msg_);
@@ -46,6 +76,7 @@ class DdsStateSink : public StateSink {
 
  private:
   StateWriter& writer_;
+  Losses& losses_;
   PlantState msg_;
 };
 
@@ -103,6 +134,18 @@ void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string&
                  fmt::format("realtime: SCHED_FIFO priority and locked memory for every thread (default {}; 0: normal "
                              "scheduling)", options.rt_priority))
       ->check(integer_in(0, 99));
+  driver.resend_after_s = -1;  // the transport's default unless given
+  app.add_option("--loop-transport", options.loop_transport_flag,
+                 "lockstep: how the command reader takes the answers: reliable, or best_effort (lost samples are "
+                 "resent by seq; default reliable)");
+  app.add_option("--resend-after", driver.resend_after_s,
+                 fmt::format("lockstep: seconds without an answer after which the state goes out again (default {} "
+                             "best-effort, {} reliable; 0: never)",
+                             kResendAfterBestEffortS, kResendAfterReliableS))
+      ->check(finite_in(0, kMaxStartTimeoutS, "s"));
+  app.add_option("--lose-every", options.lose_every,
+                 "test: lose one state and one answer in every N periods on purpose (lockstep; default 0: off)")
+      ->check(integer_in(0, 1000000));
 }
 
 void enter_realtime_scheduling(const PlantNodeOptions& options) {
@@ -114,6 +157,17 @@ void finish_plant_node_flags(PlantNodeOptions& options, const std::string& clock
   options.peers = dds::parse_peers(options.peers_flag, "--peers");
   options.driver.clock = parse_clock_mode(clock);
   options.driver.period_s = period_s;
+  options.loop_transport = topics::parse_loop_transport(options.loop_transport_flag);
+  const bool best_effort = options.loop_transport == topics::LoopTransport::BestEffort;
+  const bool lockstep = options.driver.clock == ClockMode::Lockstep;
+  if (best_effort && !lockstep)
+    throw std::invalid_argument("--loop-transport best_effort: lockstep only (in real time a lost answer is a late period)");
+  if (options.lose_every == 1) throw std::invalid_argument("--lose-every: expected 0 (off) or at least 2");
+  if (options.lose_every > 0 && !lockstep) throw std::invalid_argument("--lose-every: lockstep only");
+  if (options.driver.resend_after_s < 0)
+    options.driver.resend_after_s = lockstep ? (best_effort ? kResendAfterBestEffortS : kResendAfterReliableS) : 0;
+  if (options.lose_every > 0 && options.driver.resend_after_s == 0)
+    throw std::invalid_argument("--lose-every with --resend-after 0: the first lost sample would stall the run");
 }
 
 namespace {
@@ -134,7 +188,8 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
   const bool lockstep = options.driver.clock == ClockMode::Lockstep;
 
   StateWriter state_writer(participant, topics::kPlantState.name, topics::kPlantState.writer_profile);
-  DdsStateSink sink(state_writer, options.source);
+  Losses losses(options.lose_every);
+  DdsStateSink sink(state_writer, options.source, losses);
   PeriodicDriver driver(backend, params, options.driver, sink);
   Mailbox mailbox;
   // Commands move the robot: only the graph's controller is obeyed (the first command writer of a
@@ -150,7 +205,8 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
     return controller_writer && *controller_writer == writer;
   };
   dds::Reader<JointCommand, JointCommandPubSubType> command_reader(
-      participant, topics::kCommand.name, topics::kCommand.reader_profile, [&](const JointCommand& msg, const auto& info) {
+      participant, topics::kCommand.name, topics::loop_reader_profile(options.loop_transport),
+      [&](const JointCommand& msg, const auto& info) {
         if (!from_controller(info.publication_handle)) {
           if (foreign_commands++ == 0)
             spdlog::warn("a command from a writer other than the graph's controller was ignored (counted from here on)");
@@ -163,6 +219,7 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
                          static_cast<std::uint32_t>(msg.mode()));
           return;
         }
+        if (losses.lose_answer(msg.seq())) return;
         // Only the mailbox: the loop steps on its own thread (in lockstep too), so this listener
         // holds no lock of the driver and never writes, even when called inside the state's write.
         mailbox.put(msg.seq(), to_command(msg));
@@ -220,7 +277,10 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
     return 0;
   }
   lifecycle.report(LifecycleState::LIFECYCLE_READY, "graph matched");
-  spdlog::info("graph matched: running {} at {} s per period{}", lockstep ? "lockstep" : "in real time",
+  spdlog::info("graph matched: running {} at {} s per period{}",
+               lockstep ? fmt::format("lockstep ({} loop, resend after {} s)", topics::loop_transport_name(options.loop_transport),
+                                      options.driver.resend_after_s)
+                        : std::string("in real time"),
                options.driver.period_s,
                options.driver.duration_s > 0 ? fmt::format(" for {} s", options.driver.duration_s)
                                              : std::string(" until the plan's end"));
@@ -244,7 +304,7 @@ int run_reporting(lifecycle::Reporter& lifecycle, Backend& backend, const model:
   activation.end();
   if (!dds::wait_for_acknowledgments(dds::kAcknowledgmentBudget, state_writer))
     spdlog::warn("some readers did not acknowledge the last states within {} ms", dds::kAcknowledgmentBudget.count());
-  spdlog::info("{}{}", report.summary(options.driver.period_s), dds::undecodable_note());
+  spdlog::info("{}{}{}", report.summary(options.driver.period_s), losses.summary(), dds::undecodable_note());
   int code = 0;
   if (!report.fault.empty()) {
     spdlog::error("fault: {}", report.fault);

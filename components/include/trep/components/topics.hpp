@@ -94,6 +94,18 @@ inline constexpr Topic kScene{"trep/viz/scene", "foxglove::SceneUpdate", Role::S
                               "trep_scene", "trep_logger, trep_live_view",
                               false, detail::make_scene_update};
 
+// How the lockstep loop's own readers take their samples (the controller's of trep/plant/state,
+// the plant's of trep/controller/command; deploy key lockstep_transport). The writers stay
+// reliable, so the logger and the launcher (reliable readers) still get every sample; on the
+// best-effort loop the plant resends a state whose answer did not come, and the controller
+// answers a repeated seq with the same command (resend by seq, driver.hpp).
+enum class LoopTransport { Reliable, BestEffort };
+// Throws std::invalid_argument naming the known transports.
+LoopTransport parse_loop_transport(const std::string& name);
+const char* loop_transport_name(LoopTransport transport);
+// The reader profile of the loop's readers for `transport`.
+const char* loop_reader_profile(LoopTransport transport);
+
 // Every topic above, in that order.
 const std::vector<const Topic*>& all();
 // The catalog's topic named `name`, or nullptr.

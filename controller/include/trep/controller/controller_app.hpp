@@ -16,10 +16,11 @@ struct ControllerFlags {
   double start_timeout_s = 30;
   std::string peers;
   int rt_priority = 0;
+  std::string loop_transport = "reliable";
 };
 
 // --law, --friction, --peers, --command-readers, --diagnostics-readers, --estimate-readers,
-// --rt-priority, --start-timeout.
+// --rt-priority, --start-timeout, --loop-transport.
 void add_controller_flags(CLI::App& app, ControllerFlags& flags);
 // After parsing: loads the model (and friction model), then serves until shutdown; throws on start-up errors.
 int run_controller(const CommonOptions& common, const ControllerFlags& flags);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "trep/components/dds.hpp"
+#include "trep/components/topics.hpp"
 #include "trep/controller/base_estimator.hpp"
 #include "trep/controller/laws.hpp"
 #include "trep/model/model.hpp"
@@ -26,6 +27,7 @@ struct ControllerNodeOptions {
   // catalog) must match before the first answer (--peers; the supervisor passes its process table).
   std::vector<std::string> peers;
   double start_timeout_s = 30;
+  topics::LoopTransport loop_transport = topics::LoopTransport::Reliable;  // of the state reader
 };
 
 class ControllerNode {

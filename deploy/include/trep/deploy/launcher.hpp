@@ -56,6 +56,15 @@ struct LiveViewConfig {
 // The scene (trep_scene): the robot as a Foxglove 3D scene on trep/viz/scene, recorded by the
 // logger and forwarded by the live view; started with the logger (on its host), one update per
 // `every` plant states. A sweep runs without it.
+// `lockstep:`, of lockstep runs only (real-time runs keep a reliable loop and never resend).
+struct LockstepConfig {
+  // The loop's readers: reliable, or best_effort with resend by seq (topics::LoopTransport).
+  std::string transport = "reliable";
+  std::optional<double> resend_after_s;  // else the plant's default for the transport
+  // Test: the plant loses one state and one answer in every N periods on purpose (0: off).
+  long lose_every = 0;
+};
+
 struct SceneConfig {
   bool enabled = true;  // with the logger
   int every = 20;       // 50 Hz of plant time at 1 kHz
@@ -89,6 +98,7 @@ struct LaunchConfig {
   int domain_id = 0;
   std::string graph;  // the graph id (DDS partition trep.<graph>); empty: one of this launch's own
   std::string clock = "lockstep";
+  LockstepConfig lockstep;
   int rt_priority = 80;  // real-time runs: SCHED_FIFO of the plant (controller one below, emulator one above); 0 off
   std::string plant = "sim";         // a PlantProcess key
   HwConfig hw;

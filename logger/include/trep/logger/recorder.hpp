@@ -21,6 +21,8 @@ namespace trep::logger {
 
 inline constexpr const char* kRecordingMetadata = "trep.recording";
 inline constexpr const char* kSourcesMetadata = "trep.sources";
+// Per topic, the resent copies logged once (a lockstep loop's resend by seq; "0" when none).
+inline constexpr const char* kResentMetadata = "trep.resent";
 
 struct TopicSpec {
   std::string topic;

@@ -91,6 +91,9 @@ struct DriverOptions {
   double deadline_fraction = 0.8;  // real time: of the period, from the state going out
   int watchdog_periods = 10;       // 0: off
   double command_timeout_s = 10;   // lockstep: no answer within this ends the run with an error
+  // Lockstep: the state goes out again after this long without its answer (a sample lost on a
+  // best-effort loop, or in a reliable writer's proxy that was dropped); 0: never.
+  double resend_after_s = 0;
   double duration_s = 0;           // > 0: the run ends this long after the first sample (else: set_run_end)
   CommandMode initial_mode = CommandMode::Torque;  // of the safe command before the first answer
 };
@@ -107,6 +110,7 @@ struct RunReport {
   std::uint64_t foreign_commands = 0;  // from a writer other than the graph's controller: never applied
   std::uint64_t invalid_mode_commands = 0;  // a mode value the IDL does not define: never applied
   std::uint64_t schedule_slips = 0;    // real time: the schedule restarted after a stall of more than a period
+  std::uint64_t resent_states = 0;     // lockstep: states published again, their answer not in after resend_after_s
   double wall_s = 0;
 
   std::string summary(double period_s) const;
@@ -122,8 +126,9 @@ class PeriodicDriver {
   // Lockstep: runs the whole loop on this thread. State 0 goes out at once (the plan is anchored
   // at it); each next state waits until the run's end is known (set_run_end or the duration),
   // then goes out, and the answer to it (from `inbox`, filled on any thread, or inside the state's
-  // own write) steps the plant. Returns once the run ended, failed, stalled (no answer or no plan
-  // within command_timeout_s) or shutdown was requested.
+  // own write) steps the plant; a state unanswered after resend_after_s goes out again, as often as
+  // it takes. Returns once the run ended, failed, stalled (no answer or no plan within
+  // command_timeout_s) or shutdown was requested.
   RunReport run_lockstep(CommandInbox& inbox);
 
   // Real time: runs the whole loop on this thread, pacing with `clock` unless the device paces.
@@ -141,6 +146,9 @@ class PeriodicDriver {
   void fail(const char* what);
   // Lockstep: until the run's end is known; false on shutdown (interrupted) or a stall (fault).
   bool wait_for_run_end(std::chrono::steady_clock::duration stall);
+  // Lockstep: the answer to state k_ into `out`, publishing the state again every resend_after_s;
+  // false after `stall` or on shutdown.
+  bool await_answer(CommandInbox& inbox, std::chrono::steady_clock::duration stall, Command& out);
 
   Backend& backend_;
   const model::ModelParams& params_;
