@@ -43,6 +43,7 @@
 #include "bench_stats.hpp"
 #include "circle_plan.hpp"
 #include "cyclictest.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/app.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/paths.hpp"
@@ -814,7 +815,7 @@ struct LoopNotTimed : std::runtime_error {
 };
 
 LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                                 const Viewer& watched_by, bool composed, const char* transport) {
+                                 const Viewer& watched_by, bool composed, const std::vector<std::string>& launch_flags) {
   trep::dds::DdsOptions dds = base;
   dds.graph = unique_graph("lockstep");
   trep::TempDir tmp("trep_bench_lockstep");
@@ -824,7 +825,7 @@ LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::Dds
                                    tmp.file("out"), "--no-plots", "--log-level", "warn"};
   if (!with_logger) argv.push_back("--no-logger");
   if (composed) argv.insert(argv.end(), {"--deployment", "composed"});
-  argv.insert(argv.end(), {"--lockstep-transport", transport});
+  argv.insert(argv.end(), launch_flags.begin(), launch_flags.end());
   if (!dds.security_dir.empty()) argv.insert(argv.end(), {"--secure", "--security-dir", dds.security_dir});
   std::optional<trep::ChildProcess> viewer;
   if (watched_by.live_view) {
@@ -863,10 +864,11 @@ LockstepRun run_lockstep_attempt(const fs::path& build_dir, const trep::dds::Dds
 
 // One timed run; a run the observer could not time is run again (twice at most), said on stderr.
 LockstepRun run_lockstep_once(const fs::path& build_dir, const trep::dds::DdsOptions& base, bool with_logger,
-                              const Viewer& watched_by = {}, bool composed = false, const char* transport = "reliable") {
+                              const Viewer& watched_by = {}, bool composed = false,
+                              const std::vector<std::string>& launch_flags = {}) {
   for (int attempt = 1;; ++attempt) {
     try {
-      return run_lockstep_attempt(build_dir, base, with_logger, watched_by, composed, transport);
+      return run_lockstep_attempt(build_dir, base, with_logger, watched_by, composed, launch_flags);
     } catch (const LoopNotTimed& e) {
       if (attempt == 3) throw;
       progress(std::string(e.what()) + ": the same run again");
@@ -1256,6 +1258,7 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
   std::size_t sample_bytes = 0;
   std::vector<LockstepRun> lockstep[2];  // logger off, on
   std::vector<LockstepRun> lockstep_best_effort[2];  // the same runs, --lockstep-transport best_effort
+  std::vector<LockstepRun> lockstep_one_core[2];     // and with --cpus: the whole graph on one core
   std::vector<LockstepRun> composed[2];  // the same runs, composed: logger off, on
   std::optional<std::string> pingpong_error, lockstep_error, security_error, composed_error;
   // DDS Security's cost: the reliable ping-pong and the lockstep run with the logger, secure, next
@@ -1334,10 +1337,14 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
       try {
         // The two transports next to each other, so the machine's load touches them alike.
         for (const bool with_logger : {false, true}) {
-          progress(std::string("lockstep scenario (pivs) through trep_launch, reliable and best-effort loop, logger ") +
+          progress(std::string("lockstep scenario (pivs) through trep_launch, reliable, best-effort, best-effort on one core, logger ") +
                    (with_logger ? "on" : "off") + of);
           lockstep[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger));
-          lockstep_best_effort[with_logger].push_back(run_lockstep_once(build_dir, domain(1), with_logger, {}, false, "best_effort"));
+          lockstep_best_effort[with_logger].push_back(
+              run_lockstep_once(build_dir, domain(1), with_logger, {}, false, {"--lockstep-transport", "best_effort"}));
+          lockstep_one_core[with_logger].push_back(run_lockstep_once(
+              build_dir, domain(1), with_logger, {}, false,
+              {"--lockstep-transport", "best_effort", "--cpus", std::to_string(trep::allowed_cpus().front())}));
         }
       } catch (const std::exception& e) {
         lockstep_error = failure(e);
@@ -1474,6 +1481,10 @@ int run_bench(const BenchOptions& options, const trep::CommonOptions& common) {
                      "--lockstep-transport best_effort (the loop's readers best-effort, resend by seq; the logger's and "
                      "the launcher's readers reliable): ",
                      Target::at_least(10, "issue 12, the faster lockstep transport of its part 2"));
+    lockstep_figures(lockstep_one_core, lockstep_error, "lockstep_one_core_step_us", "lockstep_one_core_rtf",
+                     "--lockstep-transport best_effort --cpus N (the launcher and every process of the graph on one core, "
+                     "the first this bench may use): ",
+                     Target::at_least(10, "issue 12, the faster lockstep of its part 2"));
   }
   if (options.wants("composed"))
     lockstep_figures(composed, composed_error, "composed_lockstep_step_us", "composed_lockstep_rtf",

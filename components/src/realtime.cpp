@@ -3,10 +3,14 @@
 #include <sched.h>
 #include <sys/mman.h>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 namespace trep {
@@ -41,6 +45,30 @@ void log_realtime(const RealtimeSetup& setup, int priority) {
   } else {
     spdlog::warn("real-time scheduling: {}", describe(setup, priority));
   }
+}
+
+std::vector<int> allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::vector<int> cpus;
+  if (sched_getaffinity(0, sizeof set, &set) == 0)
+    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+      if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  return cpus;
+}
+
+void pin_to_cpus(const std::vector<int>& cpus) {
+  if (cpus.empty()) throw std::invalid_argument("no CPU given");
+  const std::vector<int> allowed = allowed_cpus();
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int cpu : cpus) {
+    if (std::find(allowed.begin(), allowed.end(), cpu) == allowed.end())
+      throw std::invalid_argument(fmt::format("CPU {} is not one this process may run on ({})", cpu, fmt::join(allowed, ", ")));
+    CPU_SET(cpu, &set);
+  }
+  if (sched_setaffinity(0, sizeof set, &set) != 0)
+    throw std::invalid_argument(fmt::format("cannot pin to CPUs {}: {}", fmt::join(cpus, ", "), std::strerror(errno)));
 }
 
 }  // namespace trep

@@ -108,7 +108,7 @@ void check_deployment(const std::string& deployment, const LaunchConfig& config)
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "lockstep", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "lockstep", "cpus", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "sweep", "logger", "live_view", "scene", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -132,6 +132,15 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
       if (c.lockstep.lose_every == 1) l["lose_every"].fail("expected 0 (off) or at least 2");
       if (c.lockstep.lose_every > 0 && c.lockstep.resend_after_s == 0.0)
         l["lose_every"].fail("with resend_after_s: 0 the first lost sample would stall the run");
+    }
+  }
+  if (doc.has("cpus")) {
+    const config::Node cpus = doc["cpus"];
+    if (cpus.size() == 0) cpus.fail("expected a list of CPU numbers, e.g. [0]");
+    for (std::size_t i = 0; i < cpus.size(); ++i) {
+      const int cpu = static_cast<int>(cpus.at(i).as_int_in(0, 1023));
+      if (std::find(c.cpus.begin(), c.cpus.end(), cpu) != c.cpus.end()) cpus.at(i).fail("CPU " + std::to_string(cpu) + " is listed twice");
+      c.cpus.push_back(cpu);
     }
   }
   c.rt_priority = static_cast<int>(doc.get_int("rt_priority", 80));

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "trep/components/realtime.hpp"
 #include "trep/components/app.hpp"
 #include "trep/components/paths.hpp"
 #include "trep/components/shutdown.hpp"
@@ -41,6 +42,12 @@ int main(int argc, char** argv) {
                  "lockstep runs: how the controller and the plant read each other, reliable or best_effort (a lost "
                  "sample is resent by seq; overrides lockstep.transport)")
       ->check(CLI::IsMember({"reliable", "best_effort"}));
+  std::vector<int> cpus;
+  app.add_option("--cpus", cpus,
+                 "every process of the launch on these CPUs, e.g. 0 (a lockstep graph on one core; a sweep spreads its "
+                 "jobs over them; overrides cpus)")
+      ->delimiter(',')
+      ->check(CLI::Range(0, 1023));
   app.add_option("--plant", plant, "the plant process: " + trep::deploy::plant_keys() + " (overrides plant)");
   app.add_option("--device", device, "hw: emulator (start trep_robot_emulator too) or robot (overrides hw.emulator)");
   app.add_option("--radius", radius, "circle radius [m] (overrides trajectory.radius_m)")
@@ -182,6 +189,16 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--host: " + config_file + " places no process on hosts (hosts:)");
     }
     if (!lockstep_transport.empty()) config.lockstep.transport = lockstep_transport;
+    if (!cpus.empty()) config.cpus = cpus;
+    // A sweep's variant runs where its job pinned it (its launcher has the sweep's flags).
+    if (!config.cpus.empty() && sweep_variant < 0) {
+      try {
+        trep::pin_to_cpus(config.cpus);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string(cpus.empty() ? config_file + ": cpus" : "--cpus") + ": " + e.what());
+      }
+      spdlog::info("the launch runs on CPU {}", fmt::join(config.cpus, ", "));
+    }
     if (!deployment.empty()) config.deployment = deployment;
     try {
       trep::deploy::check_deployment(config.deployment, config);

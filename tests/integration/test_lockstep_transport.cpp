@@ -1,15 +1,17 @@
-// The best-effort lockstep loop on real DDS (domains 218-220): the plant loses samples on
+// The best-effort lockstep loop on real DDS (domains 218-221): the plant loses samples on
 // purpose, resends by seq, and every law still reproduces the reliable graph bit for bit; the log
 // holds every period once.
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <fstream>
 #include <future>
 #include <map>
 #include <regex>
 #include <set>
 
 #include "../support/programs.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/logger/mcap.hpp"
 #include "trep/logger/recorder.hpp"
 
@@ -21,6 +23,7 @@ namespace {
 constexpr int kDomainReliable = 218;
 constexpr int kDomainLossy = 219;
 constexpr int kDomainBadInput = 220;
+constexpr int kDomainOneCore = 221;
 
 // Every law of the controller, pivs_sr with the friction identified from the pivs run.
 const char* const kAllLaws = R"(runs:
@@ -119,6 +122,43 @@ TEST(LockstepTransport, BestEffortLosingSamplesOnPurposeReproducesTheReliableGra
   EXPECT_TRUE(processes_on_domain(kDomainLossy).empty()) << "processes left running";
 }
 
+// "Cpus_allowed_list" of /proc/<pid>/status, e.g. "0" or "0-1"; "" once the process is gone.
+std::string cpus_allowed(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("Cpus_allowed_list:", 0) == 0) return line.substr(line.find_first_not_of(" \t", 18));
+  return "";
+}
+
+TEST(LockstepTransport, CpusPinsEveryProcessOfTheLaunchAndTheRunStaysTheSame) {
+  const int cpu = trep::allowed_cpus().back();
+  TempDir dir("test_lockstep_one_core");
+  TempDir out_pinned("test_lockstep_pinned"), out_free("test_lockstep_free");
+  const std::string config = write_config(dir, "pivs.yaml", "runs:\n  - {law: pivs_velocity}\n");
+  auto pinned = std::async(std::launch::async, [&] {
+    const DomainShmGuard shm_guard{kDomainOneCore};
+    return run_program(launcher_argv(out_pinned.path(), kDomainOneCore,
+                                     {"--cpus", std::to_string(cpu), "--lockstep-transport", "best_effort"}, config),
+                       {}, std::chrono::seconds(120));
+  });
+  // Every process of the graph while the run goes on (the launcher, which pinned itself first, has
+  // no TREP_DOMAIN of its own to be found by).
+  std::map<pid_t, std::string> seen;
+  for (auto until = std::chrono::steady_clock::now() + 60s;
+       std::chrono::steady_clock::now() < until && pinned.wait_for(20ms) != std::future_status::ready;)
+    for (const pid_t pid : processes_on_domain(kDomainOneCore))
+      if (const std::string cpus = cpus_allowed(pid); !cpus.empty()) seen[pid] = cpus;
+  const ProgramResult r = pinned.get();
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("the launch runs on CPU " + std::to_string(cpu)), std::string::npos) << r.err;
+  EXPECT_GE(seen.size(), 4u) << "logger, trajectory, controller, plant";
+  for (const auto& [pid, cpus] : seen) EXPECT_EQ(cpus, std::to_string(cpu)) << "process " << pid;
+  const LaunchResult free = launch(config, kDomainOneCore, out_free.path());
+  ASSERT_EQ(free.result.status, 0) << free.result.err;
+  EXPECT_EQ(read_file(out_pinned.file("metrics.json")), free.metrics);
+  EXPECT_TRUE(processes_on_domain(kDomainOneCore).empty()) << "processes left running";
+}
+
 TEST(LockstepTransport, BadKeysAndFlagsAreNamed) {
   TempDir dir("test_lockstep_transport_bad");
   TempDir out("test_lockstep_transport_bad_out");
@@ -132,6 +172,10 @@ TEST(LockstepTransport, BadKeysAndFlagsAreNamed) {
            {"lockstep: {resend_after_s: 0, lose_every: 10}\n", "would stall the run"},
            {"lockstep: {resend_after_s: .nan}\n", "lockstep.resend_after_s"},
            {"lockstep: {transport: best_effort, speed: 2}\n", "speed"},
+           {"cpus: [1023]\nruns: [{law: pivs}]\n", "cpus: CPU 1023 is not one this process may run on"},
+           {"cpus: [0, 0]\n", "CPU 0 is listed twice"},
+           {"cpus: []\n", "cpus"},
+           {"cpus: [-1]\n", "cpus"},
        }) {
     const ProgramResult r =
         run_program(launcher_argv(out.path(), kDomainBadInput, {}, write_config(dir, "bad.yaml", c.body)), {}, 30s);
@@ -142,6 +186,12 @@ TEST(LockstepTransport, BadKeysAndFlagsAreNamed) {
       launcher_argv(out.path(), kDomainBadInput, {"--lockstep-transport", "udp"}, source("deploy/scenario.yaml")), {}, 30s);
   EXPECT_EQ(flag.status, 2) << flag.err;
   EXPECT_NE(flag.err.find("--lockstep-transport"), std::string::npos) << flag.err;
+  for (const char* bad : {"5000", "x", "1023"}) {
+    const ProgramResult cpus =
+        run_program(launcher_argv(out.path(), kDomainBadInput, {"--cpus", bad}, source("deploy/scenario.yaml")), {}, 30s);
+    EXPECT_EQ(cpus.status, 2) << bad << cpus.err;
+    EXPECT_NE(cpus.err.find("--cpus"), std::string::npos) << bad << cpus.err;
+  }
 
   const std::vector<std::string> dds = {"--model", source("model/trep_r.yaml"), "--qos", source("deploy/qos.xml"),
                                         "--domain", std::to_string(kDomainBadInput)};

@@ -20,6 +20,7 @@
 
 #include "trep/components/dds.hpp"
 #include "trep/components/process.hpp"
+#include "trep/components/realtime.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/controller/pivs.hpp"
@@ -164,23 +165,13 @@ std::string launcher_error(const std::string& log_file, int status) {
   return error.empty() ? "its launcher ended with " + ChildProcess::describe(status) + " (see " + log_file + ")" : error;
 }
 
-// The CPUs this process may run on, in order.
-std::vector<int> allowed_cpus() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  std::vector<int> cpus;
-  if (sched_getaffinity(0, sizeof set, &set) == 0)
-    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
-      if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
-  return cpus;
-}
-
 // Pins the calling thread, and so every process it starts from now on, to `cpu`.
 void pin_this_thread(int cpu) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
-  if (sched_setaffinity(0, sizeof set, &set) != 0) spdlog::warn("cannot pin a sweep job to CPU {}", cpu);
+  try {
+    pin_to_cpus({cpu});
+  } catch (const std::invalid_argument& e) {
+    spdlog::warn("cannot pin a sweep job to CPU {}: {}", cpu, e.what());
+  }
 }
 
 // One variant through a launcher of its own (its process shares nothing with the other variants'):

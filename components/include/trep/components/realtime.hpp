@@ -3,6 +3,7 @@
 // controller, the emulated robot): on a loaded 2-core machine, normal scheduling let a woken
 // thread wait 10-18 ms behind others, longer than the watchdog allows.
 #include <string>
+#include <vector>
 
 namespace trep {
 
@@ -20,5 +21,13 @@ RealtimeSetup enter_realtime(int priority);
 std::string describe(const RealtimeSetup& setup, int priority);
 // Logs describe(): info when both were done, a warning otherwise.
 void log_realtime(const RealtimeSetup& setup, int priority);
+
+// The CPUs this thread may run on, in order (its affinity mask; a process inherits its creator's).
+std::vector<int> allowed_cpus();
+// Restricts the calling thread, and every thread and process it creates from now on, to `cpus`
+// (a lockstep graph on one core: its period is one chain of wake-ups, and a wake-up across cores
+// costs more than a context switch on this VM). Throws std::invalid_argument naming a CPU that is
+// not allowed, or the system's refusal.
+void pin_to_cpus(const std::vector<int>& cpus);
 
 }  // namespace trep

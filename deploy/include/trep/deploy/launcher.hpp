@@ -99,6 +99,9 @@ struct LaunchConfig {
   std::string graph;  // the graph id (DDS partition trep.<graph>); empty: one of this launch's own
   std::string clock = "lockstep";
   LockstepConfig lockstep;
+  // Every process of the launch (the launcher too) on these CPUs (`cpus:`, --cpus); a sweep
+  // spreads its jobs over them. Empty: wherever the launcher was allowed.
+  std::vector<int> cpus;
   int rt_priority = 80;  // real-time runs: SCHED_FIFO of the plant (controller one below, emulator one above); 0 off
   std::string plant = "sim";         // a PlantProcess key
   HwConfig hw;
