@@ -529,6 +529,21 @@ TEST(PeriodicDriver, LockstepWithoutResendALostStateIsAStall) {
   EXPECT_NE(r.fault.find("no command answering state 2"), std::string::npos) << r.fault;
 }
 
+TEST(PeriodicDriver, ALockstepStallWhoseStatesNeverLeftSaysSo) {
+  FakeBackend backend(sim_caps(), 0.0);
+  RecordingSink sink;
+  sink.refuse = true;  // a full writer history: every write fails after its blocking time
+  Mailbox mailbox;
+  DriverOptions options = lockstep(0.2);
+  options.resend_after_s = 0.05;
+  PeriodicDriver driver(backend, params(), options, sink);
+  const RunReport r = driver.run_lockstep(mailbox);
+  EXPECT_GE(r.resent_states, 2u);
+  EXPECT_EQ(r.publish_failures, r.resent_states + 1);
+  EXPECT_NE(r.fault.find("no command answering state 0"), std::string::npos) << r.fault;
+  EXPECT_NE(r.fault.find("state writes failed: a reader stopped acknowledging"), std::string::npos) << r.fault;
+}
+
 TEST(PeriodicDriver, ANegativeOrNonFiniteResendDelayIsRefused) {
   FakeBackend backend(sim_caps(), 0.0);
   RecordingSink sink;

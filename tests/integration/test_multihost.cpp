@@ -212,6 +212,17 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
   const std::string config = write_split_config(dir, hosts, "control", write_line_and_hold_config(dir, 10));
   SplitLaunch split(hosts, config, kDomainServer, {"--law", "pivs", "--no-plots"});
   ASSERT_TRUE(split.plant_running()) << split.robot_err();
+  // After the graph's last discovery change: the trajectory drops its state reader once its plan is
+  // out, and only the server relays that removal. Killed before it did, the plant's reliable writer
+  // keeps waiting on the gone reader, its history fills (5,000 samples) and the run stalls (seen:
+  // 3 runs in 10). The README says so; here the server dies after matching, as the test's name says.
+  const auto plan_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (read_file(split.control_out.file("err")).find("published plan") == std::string::npos &&
+         std::chrono::steady_clock::now() < plan_deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(read_file(split.control_out.file("err")).find("published plan"), std::string::npos)
+      << read_file(split.control_out.file("err"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
 
   // The control launcher's server is its child (ip netns exec becomes the launcher itself).
   pid_t server = 0;

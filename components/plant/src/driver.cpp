@@ -221,6 +221,11 @@ RunReport PeriodicDriver::run_lockstep(CommandInbox& inbox) {
         report_.interrupted = true;
       } else {
         report_.fault = fmt::format("no command answering state {} within {} s", k_, options_.command_timeout_s);
+        // A reliable reader that stopped acknowledging (e.g. gone without its removal reaching this
+        // participant) fills the writer's history: the states then never left.
+        if (report_.publish_failures > 0)
+          report_.fault += fmt::format(" ({} state writes failed: a reader stopped acknowledging and the state writer's "
+                                       "history is full)", report_.publish_failures);
       }
       break;
     }
