@@ -64,8 +64,16 @@ TEST(TrepTopic, ListInfoEchoHzOnARealTimeGraphAgreeWithTheLog) {
   BackgroundLaunch run(kDomainGraph, {"--law", "pivs", "--clock", "realtime", "--no-plots"}, write_line_and_hold_config(dir, 20));
   const std::string graph = "launch-" + std::to_string(run.launcher.pid());
 
-  // hz: in real time the plant's 1 kHz, within 10 %.
+  // hz: the rate the plant really published at (its 1 kHz, less the periods a stalled VM cost it:
+  // the schedule restarts after a stall), from the log over the same wall-clock interval, within 10 %.
+  const auto wall_ns = [] {
+    return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                          std::chrono::system_clock::now().time_since_epoch())
+                                          .count());
+  };
+  const std::uint64_t hz_start_ns = wall_ns();
   const ProgramResult hz = topic_tool(kDomainGraph, {"hz", "trep/plant/state", "--reports", "3", "--timeout", "30"});
+  const std::uint64_t hz_end_ns = wall_ns();
   ASSERT_EQ(hz.status, 0) << hz.out << hz.err << run.err();
   std::smatch m;
   const std::regex rate(R"(rate ([0-9.]+) Hz  period min ([0-9.]+) ms max ([0-9.]+) ms std ([0-9.]+) ms  latency mean ([0-9.]+) ms)");
@@ -73,7 +81,7 @@ TEST(TrepTopic, ListInfoEchoHzOnARealTimeGraphAgreeWithTheLog) {
   for (auto it = std::sregex_iterator(hz.out.begin(), hz.out.end(), rate); it != std::sregex_iterator(); ++it)
     rates.push_back(std::stod((*it)[1]));
   ASSERT_EQ(rates.size(), 3u) << hz.out;
-  EXPECT_NEAR(rates.back(), 1000.0, 100.0) << hz.out;
+  for (const double r : rates) EXPECT_LE(r, 1100.0) << hz.out;
   EXPECT_NE(hz.out.find("missed"), std::string::npos) << hz.out;
 
   // list: every topic of the graph, its writers and readers by process, the graph. Discovery is
@@ -142,6 +150,21 @@ TEST(TrepTopic, ListInfoEchoHzOnARealTimeGraphAgreeWithTheLog) {
   const Csv logged = parse_csv(exported.out);
   ASSERT_EQ(std::vector<std::string>(logged.columns.begin() + 1, logged.columns.end()), echoed.columns);
   const auto log_rows = rows_by_seq(logged, 1);
+  ASSERT_EQ(logged.columns.at(0), "log_time_ns");
+  // hz starts with the graph: the interval starts at the first state (a real-time log's time is the
+  // wall clock at reception).
+  ASSERT_FALSE(logged.rows.empty());
+  const std::uint64_t from_ns = std::max(hz_start_ns, static_cast<std::uint64_t>(std::stoull(logged.rows.front().at(0))));
+  ASSERT_LT(from_ns, hz_end_ns) << "no state before hz ended";
+  std::size_t in_hz_interval = 0;
+  for (const auto& row : logged.rows) {
+    const std::uint64_t t = std::stoull(row.at(0));
+    if (t >= from_ns && t <= hz_end_ns) ++in_hz_interval;
+  }
+  const double logged_rate = static_cast<double>(in_hz_interval) / (static_cast<double>(hz_end_ns - from_ns) * 1e-9);
+  const double hz_rate = (rates[0] + rates[1] + rates[2]) / 3;
+  EXPECT_GT(logged_rate, 100.0) << "the real-time plant hardly ran";
+  EXPECT_NEAR(hz_rate, logged_rate, 0.1 * logged_rate) << hz.out;
   for (const auto& [seq, fields] : rows_by_seq(echoed, 0)) {
     ASSERT_TRUE(log_rows.count(seq)) << "seq " << seq;
     EXPECT_EQ(log_rows.at(seq), fields) << "seq " << seq;
