@@ -57,16 +57,23 @@ std::vector<int> allowed_cpus() {
   return cpus;
 }
 
-void pin_to_cpus(const std::vector<int>& cpus) {
+void check_cpus(const std::vector<int>& cpus) {
   if (cpus.empty()) throw std::invalid_argument("no CPU given");
   const std::vector<int> allowed = allowed_cpus();
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  for (const int cpu : cpus) {
+  for (const int cpu : cpus)
     if (std::find(allowed.begin(), allowed.end(), cpu) == allowed.end())
       throw std::invalid_argument(fmt::format("CPU {} is not one this process may run on ({})", cpu, fmt::join(allowed, ", ")));
-    CPU_SET(cpu, &set);
-  }
+}
+
+void pin_to_cpus(const std::vector<int>& cpus) {
+  check_cpus(cpus);
+  restore_cpus(cpus);
+}
+
+void restore_cpus(const std::vector<int>& cpus) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int cpu : cpus) CPU_SET(cpu, &set);
   if (sched_setaffinity(0, sizeof set, &set) != 0)
     throw std::invalid_argument(fmt::format("cannot pin to CPUs {}: {}", fmt::join(cpus, ", "), std::strerror(errno)));
 }

@@ -136,11 +136,22 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
   }
   if (doc.has("cpus")) {
     const config::Node cpus = doc["cpus"];
-    if (cpus.size() == 0) cpus.fail("expected a list of CPU numbers, e.g. [0]");
-    for (std::size_t i = 0; i < cpus.size(); ++i) {
-      const int cpu = static_cast<int>(cpus.at(i).as_int_in(0, 1023));
-      if (std::find(c.cpus.begin(), c.cpus.end(), cpu) != c.cpus.end()) cpus.at(i).fail("CPU " + std::to_string(cpu) + " is listed twice");
-      c.cpus.push_back(cpu);
+    auto cpu_list = [](const config::Node& list) {
+      if (!list.is_sequence() || list.size() == 0) list.fail("expected a list of CPU numbers, e.g. [0]");
+      std::vector<int> out;
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const int cpu = static_cast<int>(list.at(i).as_int_in(0, 1023));
+        if (std::find(out.begin(), out.end(), cpu) != out.end()) list.at(i).fail("CPU " + std::to_string(cpu) + " is listed twice");
+        out.push_back(cpu);
+      }
+      return out;
+    };
+    if (cpus.is_map()) {
+      cpus.expect_only({"logger", "trajectory", "controller", "plant"});
+      for (const std::string& key : kPlacementKeys)
+        if (cpus.has(key)) c.cpus_of_placement[key] = cpu_list(cpus[key]);
+    } else {
+      c.cpus = cpu_list(cpus);
     }
   }
   c.rt_priority = static_cast<int>(doc.get_int("rt_priority", 80));

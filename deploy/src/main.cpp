@@ -199,6 +199,14 @@ int main(int argc, char** argv) {
       }
       spdlog::info("the launch runs on CPU {}", fmt::join(config.cpus, ", "));
     }
+    if (!cpus.empty()) config.cpus_of_placement.clear();
+    for (const auto& [key, list] : config.cpus_of_placement) {
+      try {
+        trep::check_cpus(list);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(config_file + ": cpus." + key + ": " + e.what());
+      }
+    }
     if (!deployment.empty()) config.deployment = deployment;
     try {
       trep::deploy::check_deployment(config.deployment, config);

@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "trep/components/realtime.hpp"
 #include "trep/components/convert.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/lifecycle.hpp"
@@ -145,8 +146,10 @@ struct ProcessRow {
 class Graph {
  public:
   // `host`: where a row not started here runs ("" every row is local).
-  Graph(const Monitor& monitor, std::function<std::string(const ProcessRow&)> host)
-      : lifecycle_(monitor.lifecycle()), participant_(monitor.participant()), host_(std::move(host)) {}
+  // `cpus`: the CPUs a row's process is pinned to (empty: the launcher's).
+  Graph(const Monitor& monitor, std::function<std::string(const ProcessRow&)> host,
+        std::function<std::vector<int>(const ProcessRow&)> cpus)
+      : lifecycle_(monitor.lifecycle()), participant_(monitor.participant()), host_(std::move(host)), cpus_(std::move(cpus)) {}
 
   // Starts the row here, or, if it runs on another host, watches it there through its lifecycle.
   // `log_dir`: the process's stdout and stderr go to <log_dir>/<name>.log ("" the launcher's own).
@@ -154,7 +157,20 @@ class Graph {
     if (host_(row).empty()) {
       spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
       const std::string log = log_dir.empty() ? "" : (std::filesystem::path(log_dir) / (row.name + ".log")).string();
-      children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env, log, log));
+      // A child inherits the affinity of the thread that starts it: pinned for the start, then back.
+      const std::vector<int> cpus = cpus_(row);
+      const std::vector<int> launcher_cpus = allowed_cpus();
+      if (!cpus.empty()) {
+        pin_to_cpus(cpus);
+        spdlog::debug("{} runs on CPU {}", row.name, fmt::join(cpus, ", "));
+      }
+      try {
+        children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env, log, log));
+      } catch (...) {
+        if (!cpus.empty()) restore_cpus(launcher_cpus);
+        throw;
+      }
+      if (!cpus.empty()) restore_cpus(launcher_cpus);
     } else {
       children_.push_back(nullptr);
     }
@@ -303,6 +319,7 @@ class Graph {
   const lifecycle::GraphStatus& lifecycle_;
   const dds::Participant& participant_;
   std::function<std::string(const ProcessRow&)> host_;
+  std::function<std::vector<int>(const ProcessRow&)> cpus_;
   std::vector<std::unique_ptr<ChildProcess>> children_;  // null: the row runs on another host
   std::vector<ProcessRow> rows_;
 };
@@ -522,7 +539,10 @@ GraphRun run_graph(const LaunchConfig& config, const model::TrepModel& model, co
       if (std::find(keys.begin(), keys.end(), row.placement) != keys.end()) return host == config.host ? "" : host;
     return "";
   };
-  Graph graph(monitor, elsewhere);
+  Graph graph(monitor, elsewhere, [&](const ProcessRow& row) {
+    const auto it = config.cpus_of_placement.find(row.placement);
+    return it == config.cpus_of_placement.end() ? std::vector<int>{} : it->second;
+  });
   if (config.logger && !elsewhere(table.front()).empty()) result.log_file.clear();  // the log is on the logger's host
   for (const ProcessRow& row : table)
     if (!row.starts_the_run) graph.start(row, env, config.process_log_dir);

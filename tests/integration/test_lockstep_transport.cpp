@@ -130,32 +130,58 @@ std::string cpus_allowed(pid_t pid) {
   return "";
 }
 
-TEST(LockstepTransport, CpusPinsEveryProcessOfTheLaunchAndTheRunStaysTheSame) {
-  const int cpu = trep::allowed_cpus().back();
-  TempDir dir("test_lockstep_one_core");
-  TempDir out_pinned("test_lockstep_pinned"), out_free("test_lockstep_free");
-  const std::string config = write_config(dir, "pivs.yaml", "runs:\n  - {law: pivs_velocity}\n");
-  auto pinned = std::async(std::launch::async, [&] {
-    const DomainShmGuard shm_guard{kDomainOneCore};
-    return run_program(launcher_argv(out_pinned.path(), kDomainOneCore,
-                                     {"--cpus", std::to_string(cpu), "--lockstep-transport", "best_effort"}, config),
-                       {}, std::chrono::seconds(120));
-  });
-  // Every process of the graph while the run goes on (the launcher, which pinned itself first, has
-  // no TREP_DOMAIN of its own to be found by).
-  std::map<pid_t, std::string> seen;
+// The processes of a launch on kDomainOneCore while it runs: pid -> {comm, Cpus_allowed_list}.
+using Seen = std::map<pid_t, std::pair<std::string, std::string>>;
+Seen watch_while(std::future<ProgramResult>& run) {
+  Seen seen;
   for (auto until = std::chrono::steady_clock::now() + 60s;
-       std::chrono::steady_clock::now() < until && pinned.wait_for(20ms) != std::future_status::ready;)
-    for (const pid_t pid : processes_on_domain(kDomainOneCore))
-      if (const std::string cpus = cpus_allowed(pid); !cpus.empty()) seen[pid] = cpus;
+       std::chrono::steady_clock::now() < until && run.wait_for(20ms) != std::future_status::ready;)
+    for (const pid_t pid : processes_on_domain(kDomainOneCore)) {
+      const std::string cpus = cpus_allowed(pid);
+      std::string comm = read_file("/proc/" + std::to_string(pid) + "/comm");
+      if (!comm.empty() && comm.back() == '\n') comm.pop_back();
+      if (!cpus.empty()) seen[pid] = {comm, cpus};
+    }
+  return seen;
+}
+
+TEST(LockstepTransport, CpusPinsEveryProcessOfTheLaunchAndTheRunStaysTheSame) {
+  const std::vector<int> allowed = trep::allowed_cpus();
+  const int first = allowed.front(), last = allowed.back();
+  TempDir dir("test_lockstep_one_core");
+  TempDir out_pinned("test_lockstep_pinned"), out_placed("test_lockstep_placed");
+  const std::string runs = "runs:\n  - {law: pivs_velocity}\n";
+  const std::string config = write_config(dir, "pivs.yaml", runs);
+  auto launch_on = [&](const std::string& cfg, const std::string& out, const std::vector<std::string>& flags) {
+    return std::async(std::launch::async, [&, cfg, out, flags] {
+      const DomainShmGuard shm_guard{kDomainOneCore};
+      return run_program(launcher_argv(out, kDomainOneCore, flags, cfg), {}, std::chrono::seconds(120));
+    });
+  };
+  // The list form: every process of the graph (the launcher, which pinned itself first, has no
+  // TREP_DOMAIN of its own to be found by) on one CPU.
+  auto pinned = launch_on(config, out_pinned.path(), {"--cpus", std::to_string(last), "--lockstep-transport", "best_effort"});
+  const Seen seen = watch_while(pinned);
   const ProgramResult r = pinned.get();
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.err.find("the launch runs on CPU " + std::to_string(cpu)), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the launch runs on CPU " + std::to_string(last)), std::string::npos) << r.err;
   EXPECT_GE(seen.size(), 4u) << "logger, trajectory, controller, plant";
-  for (const auto& [pid, cpus] : seen) EXPECT_EQ(cpus, std::to_string(cpu)) << "process " << pid;
-  const LaunchResult free = launch(config, kDomainOneCore, out_free.path());
-  ASSERT_EQ(free.result.status, 0) << free.result.err;
-  EXPECT_EQ(read_file(out_pinned.file("metrics.json")), free.metrics);
+  for (const auto& [pid, process] : seen) EXPECT_EQ(process.second, std::to_string(last)) << process.first;
+
+  // The map form: the logger's placement on one CPU, the loop's on another.
+  const std::string placed_config = write_config(
+      dir, "placed.yaml", runs + "cpus: {logger: [" + std::to_string(first) + "], trajectory: [" + std::to_string(last) +
+                              "], controller: [" + std::to_string(last) + "], plant: [" + std::to_string(last) + "]}\n");
+  auto placed = launch_on(placed_config, out_placed.path(), {});
+  const Seen placed_seen = watch_while(placed);
+  const ProgramResult p = placed.get();
+  ASSERT_EQ(p.status, 0) << p.err;
+  std::map<std::string, std::string> cpus_of;
+  for (const auto& [pid, process] : placed_seen) cpus_of[process.first] = process.second;
+  EXPECT_EQ(cpus_of["trep_logger"], std::to_string(first));
+  EXPECT_EQ(cpus_of["trep_plant_sim"], std::to_string(last));
+  EXPECT_EQ(cpus_of["trep_controller"], std::to_string(last));
+  EXPECT_EQ(read_file(out_pinned.file("metrics.json")), read_file(out_placed.file("metrics.json")));
   EXPECT_TRUE(processes_on_domain(kDomainOneCore).empty()) << "processes left running";
 }
 
@@ -176,6 +202,9 @@ TEST(LockstepTransport, BadKeysAndFlagsAreNamed) {
            {"cpus: [0, 0]\n", "CPU 0 is listed twice"},
            {"cpus: []\n", "cpus"},
            {"cpus: [-1]\n", "cpus"},
+           {"cpus: {logger: [1023]}\nruns: [{law: pivs}]\n", "cpus.logger: CPU 1023 is not one this process may run on"},
+           {"cpus: {gpu: [0]}\n", "gpu"},
+           {"cpus: {plant: 0}\n", "cpus.plant"},
        }) {
     const ProgramResult r =
         run_program(launcher_argv(out.path(), kDomainBadInput, {}, write_config(dir, "bad.yaml", c.body)), {}, 30s);

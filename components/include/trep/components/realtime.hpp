@@ -29,5 +29,10 @@ std::vector<int> allowed_cpus();
 // costs more than a context switch on this VM). Throws std::invalid_argument naming a CPU that is
 // not allowed, or the system's refusal.
 void pin_to_cpus(const std::vector<int>& cpus);
+// The check pin_to_cpus makes, without pinning.
+void check_cpus(const std::vector<int>& cpus);
+// The calling thread's affinity set back to `cpus` (a mask allowed_cpus() returned), unchecked:
+// a thread pinned to fewer CPUs may widen its mask again.
+void restore_cpus(const std::vector<int>& cpus);
 
 }  // namespace trep

@@ -99,9 +99,12 @@ struct LaunchConfig {
   std::string graph;  // the graph id (DDS partition trep.<graph>); empty: one of this launch's own
   std::string clock = "lockstep";
   LockstepConfig lockstep;
-  // Every process of the launch (the launcher too) on these CPUs (`cpus:`, --cpus); a sweep
+  // Every process of the launch (the launcher too) on these CPUs (`cpus: [..]`, --cpus); a sweep
   // spreads its jobs over them. Empty: wherever the launcher was allowed.
   std::vector<int> cpus;
+  // Or by placement key (`cpus: {logger: [1], plant: [0], ...}`): each process on its own CPUs,
+  // a key not named (and the launcher) wherever the launcher was allowed.
+  std::map<std::string, std::vector<int>> cpus_of_placement;
   int rt_priority = 80;  // real-time runs: SCHED_FIFO of the plant (controller one below, emulator one above); 0 off
   std::string plant = "sim";         // a PlantProcess key
   HwConfig hw;
