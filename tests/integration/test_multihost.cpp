@@ -215,7 +215,7 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
   // After the graph's last discovery change: the trajectory drops its state reader once its plan is
   // out, and only the server relays that removal. Killed before it did, the plant's reliable writer
   // keeps waiting on the gone reader, its history fills (5,000 samples) and the run stalls (seen:
-  // 3 runs in 10). The README says so; here the server dies after matching, as the test's name says.
+  // 4 runs in 14). The README says so; here the server dies after matching, as the test's name says.
   const auto plan_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (read_file(split.control_out.file("err")).find("published plan") == std::string::npos &&
          std::chrono::steady_clock::now() < plan_deadline)
