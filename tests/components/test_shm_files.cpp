@@ -40,7 +40,9 @@ struct FakeSegment {
 
 TEST(ShmFiles, RemovesASegmentWhoseOwnerIsGone) {
   const FakeSegment zombie("a", std::chrono::seconds(10));
-  EXPECT_GE(trep::remove_zombie_segments(), 2u);
+  // Gone afterwards, whoever removed it: a launcher of a test running beside this one sweeps the
+  // zombies of /dev/shm at its start too (a CI run's count came out 0, the files gone).
+  trep::remove_zombie_segments();
   EXPECT_FALSE(std::filesystem::exists(zombie.path));
   EXPECT_FALSE(std::filesystem::exists(zombie.path + "_el"));
 }

@@ -6,8 +6,10 @@
 
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "../support/programs.hpp"
@@ -21,22 +23,62 @@ namespace {
 constexpr int kDomainRealtime = 73;
 }  // namespace
 
+namespace {
+// The machine's own floor beside the run: cyclictest (rt-tests) at SCHED_FIFO 90, its longest
+// wake-up delay in µs once stopped; nullopt without cyclictest.
+class MachineFloor {
+ public:
+  explicit MachineFloor(const TempDir& dir) : out_(dir.file("cyclictest.out")) {
+    if (!std::filesystem::exists("/usr/bin/cyclictest")) return;
+    child_ = std::make_unique<ChildProcess>(
+        "cyclictest", std::vector<std::string>{"/usr/bin/cyclictest", "-q", "-m", "-p", "90", "-i", "1000"},
+        ChildProcess::Env{}, out_, out_);
+  }
+  std::optional<long> stop_max_us() {
+    if (!child_) return std::nullopt;
+    child_->send_signal(SIGINT);  // it prints its summary and exits
+    child_->wait_for(std::chrono::seconds(5));
+    std::smatch max;
+    const std::string text = read_file(out_);
+    if (!std::regex_search(text, max, std::regex(R"(Max:\s+(\d+))"))) return std::nullopt;
+    return std::stol(max[1]);
+  }
+
+ private:
+  std::string out_;
+  std::unique_ptr<ChildProcess> child_;
+};
+}  // namespace
+
 TEST(ScenarioGraph, RealtimeClockRunsOnTheWallClock) {
+  TempDir dir("test_realtime_floor");
+  MachineFloor floor(dir);
   const auto t0 = std::chrono::steady_clock::now();
   const ScenarioRun run = run_scenario(kDomainRealtime, {"--clock", "realtime", "--law", "pivs"});
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ASSERT_EQ(run.result.status, 0) << run.result.err;
-  EXPECT_GE(wall_s, 4.0) << "4 s of plant time cannot take less wall time in real time";
+  const std::optional<long> floor_max_us = floor.stop_max_us();
   const std::regex late_re("late commands (\\d+)");
-  std::smatch late;
-  ASSERT_TRUE(std::regex_search(run.result.err, late, late_re)) << run.result.err;
+  std::smatch late, burst;
+  const bool have_late = std::regex_search(run.result.err, late, late_re);
+  const bool have_burst = std::regex_search(run.result.err, burst, std::regex("longest burst (\\d+)"));
+  const bool held = run.result.status == 0 && have_late && have_burst && std::stoi(late[1]) < 400 &&
+                    std::stoi(burst[1]) < 10 && run.result.err.find("safe stop") == std::string::npos;
+  // A machine that itself stalled for 8 ms or more (cyclictest beside the run, at a higher
+  // priority than the plant) cannot hold a 10-period watchdog: the safe stop is then the right
+  // outcome, and the test says so instead of blaming the graph.
+  if (!held && floor_max_us && *floor_max_us >= 8000)
+    GTEST_SKIP() << "the machine stalled " << *floor_max_us << " us itself during the run (cyclictest): "
+                 << (have_late ? late.str() : std::string("no summary")) << ", "
+                 << (have_burst ? burst.str() : std::string("")) << "; exit " << run.result.status;
+  ASSERT_EQ(run.result.status, 0) << run.result.err << "\ncyclictest max " << floor_max_us.value_or(-1) << " us";
+  EXPECT_GE(wall_s, 4.0) << "4 s of plant time cannot take less wall time in real time";
+  ASSERT_TRUE(have_late) << run.result.err;
   // Late commands are held, not fatal; on a loaded 2-core machine a few may happen.
   EXPECT_LT(std::stoi(late[1]), 400) << "more than 10 % of the periods missed their deadline";
   // A normal run never trips the watchdog (the launcher would fail on the plant's exit 3), and its
   // longest run of late periods stays below the default watchdog's 10.
   EXPECT_EQ(run.result.err.find("safe stop"), std::string::npos) << run.result.err;
-  std::smatch burst;
-  ASSERT_TRUE(std::regex_search(run.result.err, burst, std::regex("longest burst (\\d+)"))) << run.result.err;
+  ASSERT_TRUE(have_burst) << run.result.err;
   EXPECT_LT(std::stoi(burst[1]), 10);
   const json pivs = json::parse(run.metrics_text).at("pivs");
   EXPECT_LT(pivs.at("hold_rms_base_x_m").get<double>(), 2e-4);
