@@ -143,6 +143,31 @@ struct ProcessRow {
   std::vector<std::string> components = {};
 };
 
+// A child inherits the affinity of the thread that starts it: the launcher's thread is pinned to
+// the child's CPUs while it starts it, then gets its own mask back (none: nothing changes).
+class PinnedForStart {
+ public:
+  PinnedForStart(const std::string& name, const std::vector<int>& cpus) {
+    if (cpus.empty()) return;
+    launcher_cpus_ = allowed_cpus();
+    pin_to_cpus(cpus);
+    spdlog::debug("{} runs on CPU {}", name, fmt::join(cpus, ", "));
+  }
+  ~PinnedForStart() {
+    if (launcher_cpus_.empty()) return;
+    try {
+      restore_cpus(launcher_cpus_);
+    } catch (const std::invalid_argument& e) {
+      spdlog::warn("the launcher's own CPUs: {}", e.what());
+    }
+  }
+  PinnedForStart(const PinnedForStart&) = delete;
+  PinnedForStart& operator=(const PinnedForStart&) = delete;
+
+ private:
+  std::vector<int> launcher_cpus_;
+};
+
 class Graph {
  public:
   // `host`: where a row not started here runs ("" every row is local).
@@ -157,20 +182,8 @@ class Graph {
     if (host_(row).empty()) {
       spdlog::debug("starting {}: {}", row.name, fmt::join(row.argv, " "));
       const std::string log = log_dir.empty() ? "" : (std::filesystem::path(log_dir) / (row.name + ".log")).string();
-      // A child inherits the affinity of the thread that starts it: pinned for the start, then back.
-      const std::vector<int> cpus = cpus_(row);
-      const std::vector<int> launcher_cpus = allowed_cpus();
-      if (!cpus.empty()) {
-        pin_to_cpus(cpus);
-        spdlog::debug("{} runs on CPU {}", row.name, fmt::join(cpus, ", "));
-      }
-      try {
-        children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env, log, log));
-      } catch (...) {
-        if (!cpus.empty()) restore_cpus(launcher_cpus);
-        throw;
-      }
-      if (!cpus.empty()) restore_cpus(launcher_cpus);
+      const PinnedForStart pinned(row.name, cpus_(row));
+      children_.push_back(std::make_unique<ChildProcess>(row.name, row.argv, env, log, log));
     } else {
       children_.push_back(nullptr);
     }

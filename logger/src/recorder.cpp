@@ -163,7 +163,8 @@ class TopicRecorder : public fdds::DataReaderListener {
   bool repeated(const eprosima::fastrtps::rtps::GUID_t& writer) {
     if (stamped_ != Stamped::SeqStamp) return false;
     auto [last, first] = last_payload_.try_emplace(writer, sample_.bytes);
-    if (first || last->second != sample_.bytes) {
+    if (first) return false;
+    if (last->second != sample_.bytes) {
       last->second = sample_.bytes;
       return false;
     }

@@ -26,35 +26,9 @@ constexpr int kDomainLauncherInterrupt = 214;
 constexpr int kDomainLauncherError = 215;
 constexpr int kDomainSweep = 216;  // and 217: a job's domain each
 
-// Every law of the controller, pivs_sr with the friction identified from the pivs run.
-const char* const kAllLaws = R"(runs:
-  - {law: pivs}
-  - {law: pinv}
-  - {law: pivs_velocity}
-  - {law: pinv_velocity}
-  - {law: scvs}
-  - {law: pivs_sr, friction: identified}
-friction_identification: {from_run: pivs}
-)";
-
-std::string write_config(const TempDir& dir, const std::string& body) {
-  write_file(dir.file("deploy.yaml"), "model: " + source("model/trep_r.yaml") + "\nqos: " + source("deploy/qos.xml") +
-                                          "\nplots: false\n" + body);
-  return dir.file("deploy.yaml");
-}
-
-struct LaunchResult {
-  ProgramResult result;
-  std::string metrics;
-};
-
-LaunchResult launch(const std::string& config, int domain, const std::vector<std::string>& flags) {
+ScenarioRun launch(const std::string& config, int domain, const std::vector<std::string>& flags) {
   const DomainShmGuard shm_guard{domain};
-  TempDir out("test_composed_out");
-  LaunchResult r;
-  r.result = run_program(launcher_argv(out.path(), domain, flags, config), {}, std::chrono::seconds(300));
-  r.metrics = read_file(out.file("metrics.json"));
-  return r;
+  return run_scenario(domain, flags, config);
 }
 
 // The flags every component of a container run by hand gets, as the launcher gives its processes.
@@ -93,10 +67,10 @@ bool closed_mcap(const std::string& path) {
 // The point of lockstep: the same numbers whatever the deployment, for every law.
 TEST(Composed, LockstepMetricsAreBitIdenticalToTheProcessGraphForEveryLaw) {
   TempDir dir("test_composed");
-  const std::string config = write_config(dir, kAllLaws);
+  const std::string config = write_deploy_config(dir, kEveryLawRuns);
   auto processes = std::async(std::launch::async, [&] { return launch(config, kDomainProcesses, {}); });
-  const LaunchResult composed = launch(config, kDomainComposed, {"--deployment", "composed"});
-  const LaunchResult separate = processes.get();
+  const ScenarioRun composed = launch(config, kDomainComposed, {"--deployment", "composed"});
+  const ScenarioRun separate = processes.get();
   ASSERT_EQ(separate.result.status, 0) << separate.result.err;
   ASSERT_EQ(composed.result.status, 0) << composed.result.err;
   // It did run composed: the launcher says so for each run.
@@ -106,10 +80,10 @@ TEST(Composed, LockstepMetricsAreBitIdenticalToTheProcessGraphForEveryLaw) {
   // publishes the plan) ran on the plant's loop thread, whose log lines carry the plant's name.
   EXPECT_TRUE(std::regex_search(composed.result.err, std::regex(R"(\[trep_plant_sim\] info: published plan)")))
       << composed.result.err;
-  ASSERT_FALSE(separate.metrics.empty());
+  ASSERT_FALSE(separate.metrics_text.empty());
   for (const char* law : {"pivs", "pinv", "pivs_velocity", "pinv_velocity", "scvs", "pivs_sr"})
-    EXPECT_NE(composed.metrics.find(std::string("\"") + law + "\""), std::string::npos) << law;
-  EXPECT_EQ(composed.metrics, separate.metrics) << "a composed lockstep run must reproduce the process graph bit for bit";
+    EXPECT_NE(composed.metrics_text.find(std::string("\"") + law + "\""), std::string::npos) << law;
+  EXPECT_EQ(composed.metrics_text, separate.metrics_text) << "a composed lockstep run must reproduce the process graph bit for bit";
   EXPECT_TRUE(processes_on_domain(kDomainProcesses).empty()) << "processes left running";
   EXPECT_TRUE(processes_on_domain(kDomainComposed).empty()) << "processes left running";
 }
@@ -165,8 +139,8 @@ TEST(Composed, TheLauncherNamesTheComponentThatFailed) {
   TempDir dir("test_composed_launcher_error");
   write_file(dir.file("friction.yaml"), "viscous_n_m_s_rad: [1, 2]\n");
   const std::string config =
-      write_config(dir, "deployment: composed\nruns:\n  - {law: pivs_sr, friction: " + dir.file("friction.yaml") + "}\n");
-  const LaunchResult r = launch(config, kDomainLauncherError, {});
+      write_deploy_config(dir, "deployment: composed\nruns:\n  - {law: pivs_sr, friction: " + dir.file("friction.yaml") + "}\n");
+  const ScenarioRun r = launch(config, kDomainLauncherError, {});
   EXPECT_EQ(r.result.status, 2) << r.result.err;
   EXPECT_NE(r.result.err.find("trep_composed: controller: error: " + dir.file("friction.yaml")), std::string::npos) << r.result.err;
   EXPECT_NE(r.result.err.find("process 'composed' ended unexpectedly"), std::string::npos) << r.result.err;
@@ -193,7 +167,7 @@ TEST(Composed, ASweepRunsItsVariantsComposed) {
   const DomainShmGuard shm_first{kDomainSweep}, shm_second{kDomainSweep + 1};
   TempDir dir("test_composed_sweep");
   const std::string config =
-      write_config(dir, "deployment: composed\ndomain_id: " + std::to_string(kDomainSweep) + "\nsweep: {law: [pivs, pinv]}\n");
+      write_deploy_config(dir, "deployment: composed\ndomain_id: " + std::to_string(kDomainSweep) + "\nsweep: {law: [pivs, pinv]}\n");
   TempDir out("test_composed_sweep_out");
   const ProgramResult r = run_program({binary("deploy/trep_launch"), "--config", config, "--bin-dir", TREP_BINARY_DIR, "--out",
                                        out.path(), "--jobs", "2"},

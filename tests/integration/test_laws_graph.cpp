@@ -25,10 +25,9 @@ double peak(const json& per_joint) {
 // friction identified from the run named pivs; returns metrics.json.
 json run_laws(double radius_m, const std::string& runs, int domain) {
   TempDir dir("test_laws_graph");
-  write_file(dir.file("deploy.yaml"), "model: " + source("model/trep_r.yaml") + "\nqos: " + source("deploy/qos.xml") +
-                                          "\ntrajectory: {radius_m: " + std::to_string(radius_m) +
-                                          "}\nplots: false\nfriction_identification: {from_run: pivs}\nruns:\n" + runs);
-  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", dir.file("deploy.yaml"), "--bin-dir",
+  const std::string config = write_deploy_config(dir, "trajectory: {radius_m: " + std::to_string(radius_m) +
+                                                          "}\nfriction_identification: {from_run: pivs}\nruns:\n" + runs);
+  const ProgramResult run = run_program({binary("deploy/trep_launch"), "--config", config, "--bin-dir",
                                          TREP_BINARY_DIR, "--out", dir.path(), "--domain", std::to_string(domain)},
                                         {}, std::chrono::seconds(300));
   EXPECT_EQ(run.status, 0) << run.err;

@@ -25,36 +25,16 @@ constexpr int kDomainLossy = 219;
 constexpr int kDomainBadInput = 220;
 constexpr int kDomainOneCore = 221;
 
-// Every law of the controller, pivs_sr with the friction identified from the pivs run.
-const char* const kAllLaws = R"(runs:
-  - {law: pivs}
-  - {law: pinv}
-  - {law: pivs_velocity}
-  - {law: pinv_velocity}
-  - {law: scvs}
-  - {law: pivs_sr, friction: identified}
-friction_identification: {from_run: pivs}
-)";
-
 constexpr int kLoseEvery = 97;
 
+// Without the scene: these runs compare the loop, and the scene's process only adds load.
 std::string write_config(const TempDir& dir, const std::string& name, const std::string& body) {
-  write_file(dir.file(name), "model: " + source("model/trep_r.yaml") + "\nqos: " + source("deploy/qos.xml") +
-                                 "\nplots: false\nscene: {enabled: false}\n" + body);
-  return dir.file(name);
+  return write_deploy_config(dir, "scene: {enabled: false}\n" + body, name);
 }
 
-struct LaunchResult {
-  ProgramResult result;
-  std::string metrics;
-};
-
-LaunchResult launch(const std::string& config, int domain, const std::string& out_dir) {
+ScenarioRun launch(const std::string& config, int domain, const std::string& out_dir) {
   const DomainShmGuard shm_guard{domain};
-  LaunchResult r;
-  r.result = run_program(launcher_argv(out_dir, domain, {}, config), {}, std::chrono::seconds(300));
-  r.metrics = read_file(out_dir + "/metrics.json");
-  return r;
+  return run_scenario(domain, {}, config, out_dir);
 }
 
 std::uint64_t seq_of(const trep::mcap::Message& m) {
@@ -68,12 +48,12 @@ std::uint64_t seq_of(const trep::mcap::Message& m) {
 TEST(LockstepTransport, BestEffortLosingSamplesOnPurposeReproducesTheReliableGraphForEveryLaw) {
   TempDir dir("test_lockstep_transport");
   TempDir out_reliable("test_lockstep_reliable"), out_lossy("test_lockstep_lossy");
-  const std::string reliable_config = write_config(dir, "reliable.yaml", kAllLaws);
+  const std::string reliable_config = write_config(dir, "reliable.yaml", kEveryLawRuns);
   const std::string lossy_config = write_config(
-      dir, "lossy.yaml", std::string(kAllLaws) + "lockstep: {transport: best_effort, lose_every: " + std::to_string(kLoseEvery) + "}\n");
+      dir, "lossy.yaml", std::string(kEveryLawRuns) + "lockstep: {transport: best_effort, lose_every: " + std::to_string(kLoseEvery) + "}\n");
   auto reliable_run = std::async(std::launch::async, [&] { return launch(reliable_config, kDomainReliable, out_reliable.path()); });
-  const LaunchResult lossy = launch(lossy_config, kDomainLossy, out_lossy.path());
-  const LaunchResult reliable = reliable_run.get();
+  const ScenarioRun lossy = launch(lossy_config, kDomainLossy, out_lossy.path());
+  const ScenarioRun reliable = reliable_run.get();
   ASSERT_EQ(reliable.result.status, 0) << reliable.result.err;
   ASSERT_EQ(lossy.result.status, 0) << lossy.result.err;
   EXPECT_NE(lossy.result.err.find("lockstep (best_effort loop"), std::string::npos) << lossy.result.err;
@@ -91,10 +71,10 @@ TEST(LockstepTransport, BestEffortLosingSamplesOnPurposeReproducesTheReliableGra
   }
   EXPECT_EQ(runs, 6) << lossy.result.err;
 
-  ASSERT_FALSE(reliable.metrics.empty());
+  ASSERT_FALSE(reliable.metrics_text.empty());
   for (const char* law : {"pivs", "pinv", "pivs_velocity", "pinv_velocity", "scvs", "pivs_sr"})
-    EXPECT_NE(lossy.metrics.find(std::string("\"") + law + "\""), std::string::npos) << law;
-  EXPECT_EQ(lossy.metrics, reliable.metrics) << "a lossy best-effort loop must reproduce the reliable one bit for bit";
+    EXPECT_NE(lossy.metrics_text.find(std::string("\"") + law + "\""), std::string::npos) << law;
+  EXPECT_EQ(lossy.metrics_text, reliable.metrics_text) << "a lossy best-effort loop must reproduce the reliable one bit for bit";
 
   // The log of a lossy run holds each period's state and command once, and says how many copies it left out.
   const trep::mcap::FileInfo info = trep::mcap::read_file(out_lossy.file("pivs.mcap"), [&](const auto&, const auto&) {});

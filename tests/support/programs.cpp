@@ -1,5 +1,6 @@
 #include "programs.hpp"
 
+#include <optional>
 #include <dirent.h>
 #include <unistd.h>
 
@@ -74,11 +75,30 @@ std::string write_line_and_hold_config(const TempDir& dir, int hold_s) {
   return dir.file("deploy.yaml");
 }
 
-ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags) {
-  TempDir out;
+std::string write_deploy_config(const TempDir& dir, const std::string& body, const std::string& name) {
+  write_file(dir.file(name), "model: " + source("model/trep_r.yaml") + "\nqos: " + source("deploy/qos.xml") +
+                                 "\nplots: false\n" + body);
+  return dir.file(name);
+}
+
+const char* const kEveryLawRuns = R"(runs:
+  - {law: pivs}
+  - {law: pinv}
+  - {law: pivs_velocity}
+  - {law: pinv_velocity}
+  - {law: scvs}
+  - {law: pivs_sr, friction: identified}
+friction_identification: {from_run: pivs}
+)";
+
+ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags, const std::string& config,
+                         const std::string& out_dir) {
+  std::optional<TempDir> temp;
+  if (out_dir.empty()) temp.emplace();
+  const std::string out = out_dir.empty() ? temp->path() : out_dir;
   ScenarioRun run;
-  run.result = run_program(launcher_argv(out.path(), domain, extra_flags), {}, std::chrono::seconds(300));
-  run.metrics_text = read_file(out.file("metrics.json"));
+  run.result = run_program(launcher_argv(out, domain, extra_flags, config), {}, std::chrono::seconds(300));
+  run.metrics_text = read_file(out + "/metrics.json");
   return run;
 }
 

@@ -43,12 +43,21 @@ pid_t wait_for_process_with_env(const std::string& needle, const std::string& na
 // line moves the joints enough for the friction fit), written into `dir`; returns its path.
 std::string write_line_and_hold_config(const TempDir& dir, int hold_s);
 
-// One run of the launcher with the repo's scenario config on `domain`, into a temp folder.
+// A deploy config of the repo's model and QoS, without plots, plus `body` (its runs and other keys),
+// written to <dir>/<name>; returns its path.
+std::string write_deploy_config(const TempDir& dir, const std::string& body, const std::string& name = "deploy.yaml");
+
+// `runs:` of every law of the controller, pivs_sr with the friction identified from the pivs run.
+extern const char* const kEveryLawRuns;
+
+// One run of the launcher with `config` (default: the repo's scenario) on `domain`, into `out_dir`
+// (default: a temp folder).
 struct ScenarioRun {
   ProgramResult result;
   std::string metrics_text;  // metrics.json, empty if none was written
 };
-ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags = {});
+ScenarioRun run_scenario(int domain, const std::vector<std::string>& extra_flags = {}, const std::string& config = "",
+                         const std::string& out_dir = "");
 
 // A launcher with the repo's scenario config running in the background, for tests that stop or
 // kill something mid-run; its stdout and stderr go to files in `out`.
