@@ -3,6 +3,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -189,6 +190,9 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--host: " + config_file + " places no process on hosts (hosts:)");
     }
     if (!lockstep_transport.empty()) config.lockstep.transport = lockstep_transport;
+    for (std::size_t i = 0; i < cpus.size(); ++i)
+      if (std::find(cpus.begin(), cpus.begin() + static_cast<long>(i), cpus[i]) != cpus.begin() + static_cast<long>(i))
+        throw std::invalid_argument(fmt::format("--cpus: CPU {} is listed twice", cpus[i]));
     if (!cpus.empty()) config.cpus = cpus;
     // A sweep's variant runs where its job pinned it (its launcher has the sweep's flags).
     if (!config.cpus.empty() && sweep_variant < 0) {

@@ -195,7 +195,7 @@ TEST(LockstepTransport, BadKeysAndFlagsAreNamed) {
       launcher_argv(out.path(), kDomainBadInput, {"--lockstep-transport", "udp"}, source("deploy/scenario.yaml")), {}, 30s);
   EXPECT_EQ(flag.status, 2) << flag.err;
   EXPECT_NE(flag.err.find("--lockstep-transport"), std::string::npos) << flag.err;
-  for (const char* bad : {"5000", "x", "1023"}) {
+  for (const char* bad : {"5000", "x", "1023", "0,0"}) {
     const ProgramResult cpus =
         run_program(launcher_argv(out.path(), kDomainBadInput, {"--cpus", bad}, source("deploy/scenario.yaml")), {}, 30s);
     EXPECT_EQ(cpus.status, 2) << bad << cpus.err;
