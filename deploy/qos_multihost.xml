@@ -2,7 +2,8 @@
 <!-- QoS of a TREP-R graph split across hosts (deploy/multihost.yaml): UDP only, on the host's
      interfaces (shared memory would bypass the link between hosts, and namespaces on one machine
      share /dev/shm). Discovery comes from the Discovery Server (ROS_DISCOVERY_SERVER, set by the
-     launcher), so nothing is multicast. A participant's lease is 3 s: a host that is lost is
+     launcher) or by unicast to every host's address (discovery_peers: TREP_DISCOVERY_PEERS), so
+     nothing is multicast. A participant's lease is 3 s: a host that is lost is
      reported within that. Restrict the interfaces with an interfaceWhiteList for the lab network. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -10,6 +11,9 @@
       <transport_descriptor>
         <transport_id>trep_udp</transport_id>
         <type>UDPv4</type>
+        <!-- discovery_peers: announce to the well-known ports of participants 0..15 of each host
+             (a host runs up to 7: its processes, the launcher, trep-topic) -->
+        <maxInitialPeersRange>16</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 

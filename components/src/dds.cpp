@@ -4,6 +4,7 @@
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -11,6 +12,8 @@
 #include <spdlog/spdlog.h>
 #include <foxgloveTypeObject.h>
 #include <trepTypeObject.h>
+
+#include <arpa/inet.h>
 
 #include <algorithm>
 #include <cctype>
@@ -20,6 +23,7 @@
 #include <mutex>
 #include <set>
 #include <stdexcept>
+#include <string_view>
 
 #include "trep/components/paths.hpp"
 #include "trep/components/security.hpp"
@@ -102,17 +106,47 @@ void validate_graph_id(const std::string& graph, const std::string& what) {
 
 std::string graph_partition(const std::string& graph) { return "trep." + graph; }
 
-bool use_discovery_server_from_env(fdds::DomainParticipantQos& qos, bool sees_everything) {
-  const char* list = std::getenv("ROS_DISCOVERY_SERVER");
-  if (list == nullptr || *list == '\0') return false;
-  eprosima::fastdds::rtps::RemoteServerList_t servers;
-  if (!eprosima::fastdds::rtps::load_environment_server_info(list, servers) || servers.empty())
-    throw std::runtime_error(fmt::format("ROS_DISCOVERY_SERVER: expected ip:port[;ip:port...], got '{}'", list));
-  auto& discovery = qos.wire_protocol().builtin.discovery_config;
-  discovery.discoveryProtocol = sees_everything ? eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT
-                                                : eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
-  discovery.m_DiscoveryServers = servers;
-  return true;
+SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees_everything) {
+  const char* server_list = std::getenv("ROS_DISCOVERY_SERVER");
+  const char* peer_list = std::getenv(kDiscoveryPeersVariable);
+  const bool servers_set = server_list != nullptr && *server_list != '\0';
+  const bool peers_set = peer_list != nullptr && *peer_list != '\0';
+  if (servers_set && peers_set)
+    throw std::runtime_error(fmt::format("ROS_DISCOVERY_SERVER and {} are both set: a split graph uses one or the other",
+                                         kDiscoveryPeersVariable));
+  auto& builtin = qos.wire_protocol().builtin;
+  if (servers_set) {
+    eprosima::fastdds::rtps::RemoteServerList_t servers;
+    if (!eprosima::fastdds::rtps::load_environment_server_info(server_list, servers) || servers.empty())
+      throw std::runtime_error(fmt::format("ROS_DISCOVERY_SERVER: expected ip:port[;ip:port...], got '{}'", server_list));
+    builtin.discovery_config.discoveryProtocol = sees_everything ? eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT
+                                                                 : eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+    builtin.discovery_config.m_DiscoveryServers = servers;
+    return SplitDiscovery::server;
+  }
+  if (!peers_set) return SplitDiscovery::none;
+  eprosima::fastrtps::rtps::LocatorList_t peers;
+  std::string_view rest = peer_list;
+  while (true) {
+    const std::size_t end = rest.find(';');
+    const std::string address(rest.substr(0, end));
+    in_addr parsed{};
+    if (inet_pton(AF_INET, address.c_str(), &parsed) != 1)
+      throw std::runtime_error(fmt::format("{}: expected IPv4 addresses separated by ';', got '{}'", kDiscoveryPeersVariable, peer_list));
+    eprosima::fastrtps::rtps::Locator_t peer;  // UDPv4, port 0: the well-known ports of the domain's participants
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, address);
+    peers.push_back(peer);
+    if (end == std::string_view::npos) break;
+    rest.remove_prefix(end + 1);
+  }
+  builtin.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE;
+  builtin.initialPeersList = peers;
+  // One unicast listening locator (any interface, this participant's well-known port) and no
+  // multicast one: without it Fast DDS would listen on, and announce, the default multicast group.
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.push_back(eprosima::fastrtps::rtps::Locator_t());
+  return SplitDiscovery::peers;
 }
 
 std::string default_qos_file() {
@@ -278,7 +312,7 @@ Participant::Participant(const std::string& name, const DdsOptions& options)
   validate_graph_id(options.graph, "graph");
   qos.name(name);
   qos.properties().properties().emplace_back(kGraphProperty, options.graph, true);
-  discovery_server_ = use_discovery_server_from_env(qos);
+  discovery_server_ = use_discovery_from_env(qos) == SplitDiscovery::server;
   if (!options.security_dir.empty()) {
     identity_ = options.identity.empty() ? name : options.identity;
     enable_security(qos, security_files(options.security_dir, identity_), identity_);

@@ -108,7 +108,7 @@ void check_deployment(const std::string& deployment, const LaunchConfig& config)
 
 LaunchConfig load_launch_config(const std::string& path, const std::string& root) {
   const config::Node doc = config::Node::load_file(path);
-  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "lockstep", "cpus", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "output_dir", "start_timeout_s", "run_timeout_s",
+  doc.expect_only({"deployment", "model", "qos", "domain_id", "graph", "clock", "lockstep", "cpus", "rt_priority", "plant", "hw", "security", "hosts", "discovery_server", "discovery_peers", "output_dir", "start_timeout_s", "run_timeout_s",
                    "trajectory", "runs", "sweep", "logger", "live_view", "scene", "plots", "plot_runs", "friction_identification"});
   LaunchConfig c;
   c.model_file = resolve(doc.get_string("model", "model/trep_r.yaml"), root);
@@ -210,6 +210,22 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     in_addr parsed{};
     if (inet_pton(AF_INET, c.discovery_server.address.c_str(), &parsed) != 1) d["address"].fail("expected an IPv4 address, e.g. 10.0.0.1");
     if (d.has("port")) c.discovery_server.port = static_cast<int>(d["port"].as_int_in(1024, 65535));
+  }
+  if (doc.has("discovery_peers")) {
+    const config::Node p = doc["discovery_peers"];
+    if (doc.has("discovery_server")) p.fail("a split graph finds its peers either through discovery_server or by discovery_peers, not both");
+    if (c.hosts.empty()) p.fail("needs hosts: (the graph split across them)");
+    std::map<std::string, std::string> host_of_address;
+    for (const std::string& host : p.keys()) {
+      if (!c.hosts.count(host)) p[host].fail("not a host of hosts:");
+      const std::string address = p[host].as_string();
+      in_addr parsed{};
+      if (inet_pton(AF_INET, address.c_str(), &parsed) != 1) p[host].fail("expected an IPv4 address, e.g. 10.0.0.2");
+      if (!host_of_address.emplace(address, host).second) p[host].fail("the address of " + host_of_address[address] + " too");
+      c.discovery_peers[host] = address;
+    }
+    for (const auto& [host, keys] : c.hosts)
+      if (!c.discovery_peers.count(host)) p.fail("host '" + host + "' has no address");
   }
   c.output_dir = resolve(doc.get_string("output_dir", "out/scenario"), root);
   if (doc.has("start_timeout_s")) c.start_timeout_s = doc["start_timeout_s"].as_positive_up_to(kMaxStartTimeoutS);

@@ -235,7 +235,7 @@ int main(int argc, char** argv) {
       launcher_argv.insert(launcher_argv.end(), argv + 1, argv + argc);
       return trep::experiment::run_sweep(config, jobs, launcher_argv);
     }
-    const std::unique_ptr<trep::ChildProcess> discovery_server = trep::deploy::start_discovery_server(config);
+    const std::unique_ptr<trep::ChildProcess> discovery_server = trep::deploy::start_split_discovery(config);
     return trep::experiment::run_experiment(config);
   });
 }

@@ -363,7 +363,14 @@ void prepare_security(const SecurityConfig& security, const std::string& root) {
                                          ChildProcess::describe(status)));
 }
 
-std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config) {
+std::unique_ptr<ChildProcess> start_split_discovery(const LaunchConfig& config) {
+  if (!config.discovery_peers.empty()) {
+    std::vector<std::string> addresses;
+    for (const auto& [host, address] : config.discovery_peers) addresses.push_back(address);
+    setenv(dds::kDiscoveryPeersVariable, fmt::format("{}", fmt::join(addresses, ";")).c_str(), 1);
+    spdlog::info("discovery by unicast to the hosts {} (no server)", fmt::join(addresses, ", "));
+    return nullptr;
+  }
   const DiscoveryServerConfig& server = config.discovery_server;
   if (server.host.empty()) return nullptr;
   // Every participant of this launcher and its children becomes the server's client.

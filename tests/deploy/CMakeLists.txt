@@ -3,3 +3,4 @@ trep_add_test(test_run_log SOURCES test_run_log.cpp LIBS trep_experiment trep_id
 trep_add_test(test_grants SOURCES test_grants.cpp LIBS trep_test_support trep_dds)
 trep_add_test(test_sweep_variants SOURCES test_sweep_variants.cpp LIBS trep_experiment trep_config)
 trep_add_test(test_composed_deployment SOURCES test_composed_deployment.cpp LIBS trep_experiment trep_composed_lib trep_config)
+trep_add_test(test_launch_config SOURCES test_launch_config.cpp LIBS trep_experiment)

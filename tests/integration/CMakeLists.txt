@@ -84,16 +84,20 @@ target_compile_definitions(test_security PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_
 add_dependencies(test_security ${graph_programs} trep-topic)
 gtest_discover_tests(test_security TEST_FILTER "Security.AnIdentity*:Security.AnExpired*" TEST_LIST security_tests
                      PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The three that start a whole secure graph: label secure_graph, which the test command leaves out
+# The three of them that start a whole secure graph: label secure_graph, which the test command leaves out
 # (README "DDS Security": in about one secure start in twenty, two participants never match).
 gtest_discover_tests(test_security TEST_FILTER "Security.TheSecure*:Security.AnUnauthenticated*:Security.AForged*"
                      TEST_LIST secure_graph_tests PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The graph split across two network namespaces (domains 186-189). Runs alone: it times leases.
+# The graph split across two network namespaces (domains 186-189, 222-224). Runs alone: it times leases.
 add_executable(test_multihost test_multihost.cpp)
 target_link_libraries(test_multihost PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_multihost PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_multihost ${graph_programs})
-gtest_discover_tests(test_multihost PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(test_multihost TEST_FILTER "-MultiHost.ASecure*" TEST_LIST multihost_tests
+                     PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+# The secure split starts a whole secure graph: label secure_graph, as above.
+gtest_discover_tests(test_multihost TEST_FILTER "MultiHost.ASecure*" TEST_LIST secure_multihost_tests
+                     PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # A sweep's variants side by side through the launcher (domains 170-173).
 trep_add_test(test_sweep SOURCES test_sweep.cpp LIBS trep_test_support nlohmann_json::nlohmann_json LABEL integration)
 add_dependencies(test_sweep ${graph_programs})

@@ -108,6 +108,11 @@ TEST(BadInput, BadTrajectoryPlanAndDomain) {
                         "segments[0].line.to[1]: expected a finite number");
   expect_one_line_error(run_program({binary("trajectory/trep_trajectory")}, {{"TREP_DOMAIN", "abc"}}),
                         "TREP_DOMAIN: expected a domain id in 0..232, got 'abc'");
+  expect_one_line_error(run_program({binary("trajectory/trep_trajectory")}, {{"TREP_DISCOVERY_PEERS", "10.0.0.1;robot"}}),
+                        "TREP_DISCOVERY_PEERS: expected IPv4 addresses separated by ';', got '10.0.0.1;robot'");
+  expect_one_line_error(run_program({binary("trajectory/trep_trajectory")},
+                                    {{"TREP_DISCOVERY_PEERS", "10.0.0.1"}, {"ROS_DISCOVERY_SERVER", "10.0.0.1:11811"}}),
+                        "ROS_DISCOVERY_SERVER and TREP_DISCOVERY_PEERS are both set");
 }
 
 // Ctrl-C while a program waits for its peers ends it at once and cleanly (exit 0), with nothing
@@ -257,6 +262,12 @@ std::vector<BadCase> bad_cases() {
       {{launch, "--config", "{dir}/f.yaml"}, file("hosts: {a: [plant, router]}\nruns: [{law: pivs}]\n"), "hosts.a[1]: expected logger, trajectory, controller or plant, got 'router'"},
       {{launch, "--config", "{dir}/f.yaml"}, file("hosts: {a: [plant]}\nruns: [{law: pivs}]\n"), "hosts: 'logger' is on no host"},
       {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("graph: g\nhosts: {a: [plant, logger, trajectory, controller]}\ndiscovery_server: {host: a, address: 10.0.0.300}\nruns: [{law: pivs}]\n"), "discovery_server.address: expected an IPv4 address"},
+      {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("graph: g\nhosts: {a: [plant], b: [logger, trajectory, controller]}\ndiscovery_peers: {a: 10.0.0.1}\nruns: [{law: pivs}]\n"), "discovery_peers: host 'b' has no address"},
+      {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("graph: g\nhosts: {a: [plant], b: [logger, trajectory, controller]}\ndiscovery_peers: {a: 10.0.0.1, b: 10.0.0.1}\nruns: [{law: pivs}]\n"), "discovery_peers.b: the address of a too"},
+      {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("graph: g\nhosts: {a: [plant], b: [logger, trajectory, controller]}\ndiscovery_peers: {a: 10.0.0.1, c: 10.0.0.3}\nruns: [{law: pivs}]\n"), "discovery_peers.c: not a host of hosts:"},
+      {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("graph: g\nhosts: {a: [plant], b: [logger, trajectory, controller]}\ndiscovery_peers: {a: robot.lab, b: 10.0.0.2}\nruns: [{law: pivs}]\n"), "discovery_peers.a: expected an IPv4 address"},
+      {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("graph: g\nhosts: {a: [plant], b: [logger, trajectory, controller]}\ndiscovery_server: {host: a, address: 10.0.0.1}\ndiscovery_peers: {a: 10.0.0.1, b: 10.0.0.2}\nruns: [{law: pivs}]\n"), "discovery_peers: a split graph finds its peers either through discovery_server or by discovery_peers, not both"},
+      {{launch, "--config", "{dir}/f.yaml"}, file("discovery_peers: {a: 10.0.0.1}\nruns: [{law: pivs}]\n"), "discovery_peers: needs hosts:"},
       {{launch, "--config", "{dir}/f.yaml", "--host", "b"}, file("graph: g\nhosts: {a: [plant, logger, trajectory, controller]}\nruns: [{law: pivs}]\n"), "run one launcher on each with --host NAME ('b' is none of them)"},
       {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("hosts: {a: [plant, logger, trajectory, controller]}\nruns: [{law: pivs}]\n"), "needs a graph id shared by its hosts"},
       {{launch, "--config", "{dir}/f.yaml", "--host", "a"}, file("runs: [{law: pivs}]\n"), "--host: "},

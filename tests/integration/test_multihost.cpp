@@ -1,6 +1,7 @@
 // The graph split across two hosts: two network namespaces joined by a veth pair (made and
 // removed here; needs root), one launcher in each with --host, discovery through Fast DDS's
-// Discovery Server, UDP only (deploy/qos_multihost.xml), so every sample crosses the link.
+// Discovery Server or by unicast to both hosts (discovery_peers), UDP only
+// (deploy/qos_multihost.xml), so every sample crosses the link.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
@@ -21,6 +22,9 @@ constexpr int kDomainSplit = 186;
 constexpr int kDomainLost = 187;
 constexpr int kDomainDelay = 188;
 constexpr int kDomainServer = 189;
+constexpr int kDomainPeers = 222;
+constexpr int kDomainSecurePeers = 223;
+constexpr int kDomainLostPeers = 224;
 
 // Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2).
 class TwoHosts {
@@ -55,6 +59,12 @@ class TwoHosts {
         run_program({"/usr/sbin/ip", "netns", "exec", robot(), "cat", "/sys/class/net/" + robot_link() + "/statistics/rx_packets"});
     return r.status == 0 ? std::stol(r.out) : -1;
   }
+  // The multicast groups joined on either host's interfaces (`ip maddr`).
+  std::string multicast_groups() const {
+    std::string groups;
+    for (const std::string& ns : {control(), robot()}) groups += run_program({"/usr/sbin/ip", "-n", ns, "maddr", "show"}).out;
+    return groups;
+  }
   // argv run inside namespace `ns`.
   static std::vector<std::string> in(const std::string& ns, std::vector<std::string> argv) {
     argv.insert(argv.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
@@ -71,15 +81,21 @@ class TwoHosts {
   std::string tag_, subnet_;
 };
 
-// The repo's scenario split: the plant on robot, the rest on control; the discovery server on
-// `server_host`.
+// How the split graph's participants find each other: the discovery server on `host`, or by
+// unicast to both hosts' addresses.
+std::string server_on(const TwoHosts& hosts, const std::string& host) {
+  return "discovery_server: {host: " + host + ", address: " + hosts.address_of(host) + ", port: 11811}\n";
+}
+std::string peers_of(const TwoHosts& hosts) {
+  return "discovery_peers: {control: " + hosts.address_of("control") + ", robot: " + hosts.address_of("robot") + "}\n";
+}
+
+// The repo's scenario split: the plant on robot, the rest on control, found by `discovery`.
 // `base`: the config split (default the repo's scenario).
-std::string write_split_config(const TempDir& dir, const TwoHosts& hosts, const std::string& server_host = "control",
-                               const std::string& base = "") {
+std::string write_split_config(const TempDir& dir, const std::string& discovery, const std::string& base = "") {
   std::string config = read_file(base.empty() ? source("deploy/scenario.yaml") : base);
   config.replace(config.find("qos: deploy/qos.xml"), 19, "qos: deploy/qos_multihost.xml");
-  config += "graph: split\nhosts:\n  control: [logger, trajectory, controller]\n  robot: [plant]\n"
-            "discovery_server: {host: " + server_host + ", address: " + hosts.address_of(server_host) + ", port: 11811}\n";
+  config += "graph: split\nhosts:\n  control: [logger, trajectory, controller]\n  robot: [plant]\n" + discovery;
   write_file(dir.file("split.yaml"), config);
   return dir.file("split.yaml");
 }
@@ -138,7 +154,7 @@ TEST(MultiHost, ASplitLockstepGraphEqualsTheSingleHostRunAndCrossesTheLink) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
   TwoHosts hosts(1);
   TempDir dir("trep_split");
-  const std::string config = write_split_config(dir, hosts);
+  const std::string config = write_split_config(dir, server_on(hosts, "control"));
   const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
   const SplitRun split = run_split(hosts, config, kDomainSplit, flags);
   ASSERT_EQ(split.control.status, 0) << split.control.err;
@@ -154,6 +170,58 @@ TEST(MultiHost, ASplitLockstepGraphEqualsTheSingleHostRunAndCrossesTheLink) {
   EXPECT_NE(split.control.err.find("starting the discovery server"), std::string::npos) << split.control.err;
 }
 
+// Without a server (discovery_peers): every participant announces itself by unicast to both
+// hosts' addresses. The run equals the single-host one, it crossed the link, no discovery server
+// ran and nobody joined Fast DDS's multicast group.
+TEST(MultiHost, APeerDiscoveredSplitNeedsNoServerAndEqualsTheSingleHostRun) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(6);
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, peers_of(hosts));
+  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
+  SplitLaunch split(hosts, config, kDomainPeers, flags);
+  ASSERT_TRUE(split.plant_running()) << split.robot_err();
+  const std::string groups = hosts.multicast_groups();  // while every participant exists
+  const std::optional<int> control_status = split.control.wait_for(std::chrono::seconds(180));
+  const std::optional<int> robot_status = split.robot.wait_for(std::chrono::seconds(30));
+  ASSERT_TRUE(control_status.has_value() && robot_status.has_value());
+  const std::string control_err = read_file(split.control_out.file("err"));
+  ASSERT_EQ(*control_status, 0) << control_err;
+  EXPECT_EQ(*robot_status, 0) << split.robot_err();
+  EXPECT_GT(hosts.robot_rx_packets(), 4000);
+  EXPECT_EQ(groups.find("239.255.0.1"), std::string::npos) << groups;
+  EXPECT_NE(control_err.find("discovery by unicast to the hosts"), std::string::npos) << control_err;
+  EXPECT_EQ(control_err.find("starting the discovery server"), std::string::npos) << control_err;
+  const ScenarioRun single = run_scenario(kDomainPeers, flags);
+  ASSERT_EQ(single.result.status, 0) << single.result.err;
+  EXPECT_EQ(read_file(split.control_out.file("metrics.json")), single.metrics_text);
+  EXPECT_EQ(read_file(split.robot_out.file("metrics.json")), single.metrics_text);
+}
+
+// DDS Security across the two hosts (the Discovery Server of this Fast DDS, 2.9.1, does not
+// authenticate its clients: the secure split finds its peers by unicast). Both launchers make or
+// check one security folder (make_security.sh takes a lock); the run equals the plain one.
+TEST(MultiHost, ASecureSplitEqualsThePlainSingleHostRun) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(7);
+  TempDir dir("trep_split"), security("trep_security");
+  const std::string config = write_split_config(dir, peers_of(hosts));
+  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
+  std::vector<std::string> secure_flags = flags;
+  secure_flags.insert(secure_flags.end(), {"--secure", "--security-dir", security.path()});
+  const SplitRun split = run_split(hosts, config, kDomainSecurePeers, secure_flags);
+  ASSERT_EQ(split.control.status, 0) << split.control.err;
+  ASSERT_TRUE(split.robot_status.has_value());
+  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
+  EXPECT_EQ(split.control.err.find("SECURITY"), std::string::npos) << split.control.err;
+  EXPECT_EQ(split.robot_err.find("SECURITY"), std::string::npos) << split.robot_err;
+  EXPECT_GT(hosts.robot_rx_packets(), 4000);
+  const ScenarioRun single = run_scenario(kDomainSecurePeers, flags);
+  ASSERT_EQ(single.result.status, 0) << single.result.err;
+  EXPECT_EQ(split.control_metrics, single.metrics_text);
+  EXPECT_EQ(split.robot_metrics, single.metrics_text);
+}
+
 // Real time across the link: the run completes on the wall clock and its late periods (the
 // commands that missed their period) are in metrics.json. (No delay is added: this kernel has no
 // netem qdisc.)
@@ -161,7 +229,7 @@ TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
   TwoHosts hosts(3);
   TempDir dir("trep_split");
-  const std::string config = write_split_config(dir, hosts);
+  const std::string config = write_split_config(dir, server_on(hosts, "control"));
   const SplitRun run = run_split(hosts, config, kDomainDelay, {"--law", "pivs", "--no-plots", "--clock", "realtime"});
   ASSERT_EQ(run.control.status, 0) << run.control.err;
   ASSERT_TRUE(run.robot_status.has_value());
@@ -173,19 +241,17 @@ TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
 }
 
 // The control host's processes die mid-run (kill -9, no final status): within the participants'
-// 3 s lease the discovery server (on the robot) drops them, and the robot's launcher names a
-// process lost on the other host and stops its plant. (With the server on the lost host too, the
-// robot hears of no loss: the plant's own fault stops it, 10 s without a command in lockstep.)
-TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByName) {
-  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
-  TwoHosts hosts(2);
+// 3 s lease the robot's launcher names a process lost on the other host and stops its plant.
+// `server_on_robot`: discovery through a server on the robot, else by unicast (discovery_peers).
+void expect_the_lost_control_host_named(int n, int domain, bool server_on_robot) {
+  TwoHosts hosts(n);
   TempDir dir("trep_split");
-  const std::string config = write_split_config(dir, hosts, "robot");
-  SplitLaunch split(hosts, config, kDomainLost, {"--law", "pivs", "--no-plots"});
+  const std::string config = write_split_config(dir, server_on_robot ? server_on(hosts, "robot") : peers_of(hosts));
+  SplitLaunch split(hosts, config, domain, {"--law", "pivs", "--no-plots"});
   // Once the plant runs, the control host's launcher and its children (killed with it) die.
   ASSERT_TRUE(split.plant_running()) << split.robot_err();
   const auto killed_at = std::chrono::steady_clock::now();
-  for (const pid_t p : processes_on_domain(kDomainLost))
+  for (const pid_t p : processes_on_domain(domain))
     if (p != split.robot.pid() && p != split.control.pid()) {
       const std::string comm = read_file("/proc/" + std::to_string(p) + "/comm");
       if (comm.rfind("trep_plant_sim", 0) != 0 && comm.rfind("fast-discovery", 0) != 0) kill(p, SIGKILL);
@@ -199,7 +265,21 @@ TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByName) {
   EXPECT_NE(err.find("on host 'control' lost: its participant left the domain"), std::string::npos) << err;
   EXPECT_LT(detected_s, 8.0) << "lease 3 s, plus the graph's stop";
   split.control.wait_for(std::chrono::seconds(5));
-  EXPECT_TRUE(processes_on_domain(kDomainLost).empty());
+  EXPECT_TRUE(processes_on_domain(domain).empty());
+}
+
+// With a discovery server, the server (on the robot) drops the lost participants. (With the server
+// on the lost host too, the robot hears of no loss: Fast DDS's clients do not track each other's
+// leases; the plant's own fault stops it, 10 s without a command in lockstep.)
+TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByName) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  expect_the_lost_control_host_named(2, kDomainLost, true);
+}
+
+// Found by unicast, every participant tracks the others' leases itself.
+TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByNameWithoutAServer) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  expect_the_lost_control_host_named(8, kDomainLostPeers, false);
 }
 
 // The discovery server only introduces participants: killed once the graph has matched, the run
@@ -209,7 +289,7 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
   TwoHosts hosts(5);
   TempDir dir("trep_split");
-  const std::string config = write_split_config(dir, hosts, "control", write_line_and_hold_config(dir, 10));
+  const std::string config = write_split_config(dir, server_on(hosts, "control"), write_line_and_hold_config(dir, 10));
   SplitLaunch split(hosts, config, kDomainServer, {"--law", "pivs", "--no-plots"});
   ASSERT_TRUE(split.plant_running()) << split.robot_err();
   // After the graph's last discovery change: the trajectory drops its state reader once its plan is

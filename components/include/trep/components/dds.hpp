@@ -65,11 +65,15 @@ std::string graph_partition(const std::string& graph);
 inline constexpr const char* kGraphProperty = "trep.graph";
 // The controller's participant name: the plant obeys command writers of this participant only.
 inline constexpr const char* kControllerParticipant = "trep_controller";
-// With ROS_DISCOVERY_SERVER (ip:port[;ip:port...], what the launcher of a split graph sets), the
-// participant is a client of those Discovery Servers instead of multicasting (returns true);
-// throws on a bad value. A client hears only of the endpoints it matches; `sees_everything` (a
-// tool that lists the graph) makes it a super client, which hears of all.
-bool use_discovery_server_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false);
+// A split graph's discovery, from what its launcher sets (throws on a bad value, or both set):
+// - ROS_DISCOVERY_SERVER (ip:port[;ip:port...]): the participant is a client of those Discovery
+//   Servers instead of multicasting. A client hears only of the endpoints it matches;
+//   `sees_everything` (a tool that lists the graph) makes it a super client, which hears of all.
+// - TREP_DISCOVERY_PEERS (ip[;ip...], every host's address): SIMPLE discovery, announced by
+//   unicast to those addresses' well-known ports; nothing multicast, nothing listened for on it.
+enum class SplitDiscovery { none, server, peers };
+inline constexpr const char* kDiscoveryPeersVariable = "TREP_DISCOVERY_PEERS";
+SplitDiscovery use_discovery_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false);
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
 

@@ -115,6 +115,9 @@ struct LaunchConfig {
   std::map<std::string, std::vector<std::string>> hosts;
   std::string host;
   DiscoveryServerConfig discovery_server;
+  // Or no server (`discovery_peers`): host name -> its IPv4 address, for every host; each
+  // participant announces itself by unicast to them all (SIMPLE discovery, no multicast).
+  std::map<std::string, std::string> discovery_peers;
   std::string output_dir;
   double start_timeout_s = 30;
   double run_timeout_s = 600;

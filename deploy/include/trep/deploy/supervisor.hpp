@@ -33,9 +33,10 @@ struct GraphRun {
 // throws RunInterrupted on Ctrl-C, std::runtime_error with the script's exit if it fails. Nothing when security is off.
 void prepare_security(const SecurityConfig& security, const std::string& root);
 
-// A split graph's discovery (config.discovery_server): this process and its children become the
-// server's clients, and the launcher of the server's host starts it (stopped with the pointer).
-std::unique_ptr<ChildProcess> start_discovery_server(const LaunchConfig& config);
+// A split graph's discovery. With config.discovery_server this process and its children become the
+// server's clients, and the launcher of the server's host starts it (stopped with the pointer);
+// with config.discovery_peers they announce themselves to every host's address (no server: null).
+std::unique_ptr<ChildProcess> start_split_discovery(const LaunchConfig& config);
 
 // A composed deployment (`deployment: composed`): the container under the build tree, which runs
 // the logger, trajectory, controller and simulated plant as components of one process.
