@@ -1,4 +1,4 @@
-add_library(trep_test_support STATIC ../support/programs.cpp)
+add_library(trep_test_support STATIC ../support/programs.cpp ../support/machine_floor.cpp)
 target_link_libraries(trep_test_support PUBLIC trep_config)
 target_compile_definitions(trep_test_support PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 

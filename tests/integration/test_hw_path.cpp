@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "../hw_bridge/emulator_bridge.hpp"
+#include "../support/machine_floor.hpp"
 #include "../support/programs.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/hw_bridge/device_config.hpp"
@@ -107,25 +108,38 @@ std::size_t first_enabled_row(const Log& log) {
 // A real-time graph on `domain` in which, `after` into the run, `kill` strikes (and waits for what
 // it needs). On a loaded 2-core machine a stall before the kill can stop the run first (a safety
 // doing its job, but not the one under test): such an attempt is inconclusive and runs again, at
-// most three times. Returns the conclusive attempt's graph; nullptr after a failed expectation.
-std::unique_ptr<HwGraph> kill_mid_run(int domain, std::chrono::milliseconds after,
-                                      const std::function<void(HwGraph&)>& kill) {
+// most three times. The conclusive attempt's graph; none after a failed expectation; or, when
+// every attempt was inconclusive while the machine itself stalled (MachineFloor), why to skip.
+struct KillOutcome {
+  std::unique_ptr<HwGraph> graph;
+  std::string skip;
+};
+KillOutcome kill_mid_run(int domain, std::chrono::milliseconds after, const std::function<void(HwGraph&)>& kill) {
   constexpr int kAttempts = 3;
+  std::string stalls;  // of the inconclusive attempts
+  int stalled_attempts = 0;
   for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    TempDir floor_dir("trep_floor");
+    MachineFloor floor(floor_dir);
     auto graph = std::make_unique<HwGraph>(domain, "pivs_velocity", "realtime");
     if (!graph->wait_for_bridge("bridge running")) {
       ADD_FAILURE() << graph->bridge_err();
-      return nullptr;
+      return {};
     }
     std::this_thread::sleep_for(after);
     const bool stopped_before = graph->bridge_err().find("bridge fault") != std::string::npos;
     kill(*graph);
-    if (::testing::Test::HasFailure()) return nullptr;
-    if (!stopped_before) return graph;
+    if (::testing::Test::HasFailure()) return {};
+    if (!stopped_before) return {std::move(graph), ""};
+    if (const std::string stalled = floor.stalled(); !stalled.empty()) {
+      ++stalled_attempts;
+      stalls += (stalls.empty() ? "" : "; ") + stalled;
+    }
     std::cerr << "attempt " << attempt << " inconclusive: the run stopped before the kill\n" << graph->bridge_err();
   }
-  ADD_FAILURE() << "every attempt stopped before the kill";
-  return nullptr;
+  if (stalled_attempts == kAttempts) return {nullptr, "every attempt stopped before the kill: " + stalls};
+  ADD_FAILURE() << "every attempt stopped before the kill" << (stalls.empty() ? "" : " (" + stalls + ")");
+  return {};
 }
 
 }  // namespace
@@ -171,15 +185,16 @@ TEST(HwPath, PivsVelocityThroughTheBridgeAndTheEmulator) {
 // Kill -9 the controller mid-run (real time): the bridge holds its last command for at most the
 // watchdog's periods, then the robot gets zero rate with its amplifiers off; the bridge says so.
 TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
-  const std::unique_ptr<HwGraph> graph =
+  KillOutcome outcome =
       kill_mid_run(kDomainControllerKilled, std::chrono::milliseconds(1000), [](HwGraph& g) {
         g.controller().send_signal(SIGKILL);
         const auto status = g.bridge().wait_for(std::chrono::seconds(20));
         ASSERT_TRUE(status) << "the bridge finishes the run on its own\n" << g.bridge_err();
         EXPECT_EQ(*status, 3) << g.bridge_err();
       });
-  ASSERT_TRUE(graph);
-  HwGraph& g = *graph;
+  if (!outcome.skip.empty()) GTEST_SKIP() << outcome.skip;
+  ASSERT_TRUE(outcome.graph);
+  HwGraph& g = *outcome.graph;
   EXPECT_NE(g.bridge_err().find("safe stop: the driver's watchdog"), std::string::npos) << g.bridge_err();
   g.emulator().stop();
 
@@ -212,15 +227,16 @@ TEST(HwPath, ControllerKilledTheWatchdogStopsTheRobot) {
 
 // Kill -9 the bridge: the robot stops itself within its own watchdog.
 TEST(HwPath, BridgeKilledTheRobotStopsItself) {
-  const std::unique_ptr<HwGraph> graph =
+  KillOutcome outcome =
       kill_mid_run(kDomainBridgeKilled, std::chrono::milliseconds(800), [](HwGraph& g) {
         g.bridge().send_signal(SIGKILL);
         ASSERT_TRUE(g.bridge().wait_for(std::chrono::seconds(5)));
         std::this_thread::sleep_for(std::chrono::milliseconds(300));
         g.emulator().stop();
       });
-  ASSERT_TRUE(graph);
-  HwGraph& g = *graph;
+  if (!outcome.skip.empty()) GTEST_SKIP() << outcome.skip;
+  ASSERT_TRUE(outcome.graph);
+  HwGraph& g = *outcome.graph;
   const Log log = g.emulator_log();
   std::size_t last_command = 0;
   for (std::size_t row = 0; row < log.rows.size(); ++row)

@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 
+#include "../support/machine_floor.hpp"
 #include "../support/programs.hpp"
 
 using namespace trep::test_support;
@@ -230,7 +231,12 @@ TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
   TwoHosts hosts(3);
   TempDir dir("trep_split");
   const std::string config = write_split_config(dir, server_on(hosts, "control"));
+  MachineFloor floor(dir);
   const SplitRun run = run_split(hosts, config, kDomainDelay, {"--law", "pivs", "--no-plots", "--clock", "realtime"});
+  // A watchdog's safe stop is the right outcome on a machine that itself stalled past it.
+  const bool completed = run.control.status == 0 && run.robot_status == std::optional<int>(0);
+  if (const std::string stalled = floor.stalled(); !completed && !stalled.empty())
+    GTEST_SKIP() << stalled << "; the robot's launcher said:\n" << run.robot_err;
   ASSERT_EQ(run.control.status, 0) << run.control.err;
   ASSERT_TRUE(run.robot_status.has_value());
   EXPECT_EQ(*run.robot_status, 0) << run.robot_err;

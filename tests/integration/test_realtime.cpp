@@ -12,6 +12,7 @@
 #include <optional>
 #include <thread>
 
+#include "../support/machine_floor.hpp"
 #include "../support/programs.hpp"
 #include "trep/model/model.hpp"
 
@@ -21,33 +22,6 @@ using trep::ChildProcess;
 
 namespace {
 constexpr int kDomainRealtime = 73;
-}  // namespace
-
-namespace {
-// The machine's own floor beside the run: cyclictest (rt-tests) at SCHED_FIFO 90, its longest
-// wake-up delay in µs once stopped; nullopt without cyclictest.
-class MachineFloor {
- public:
-  explicit MachineFloor(const TempDir& dir) : out_(dir.file("cyclictest.out")) {
-    if (!std::filesystem::exists("/usr/bin/cyclictest")) return;
-    child_ = std::make_unique<ChildProcess>(
-        "cyclictest", std::vector<std::string>{"/usr/bin/cyclictest", "-q", "-m", "-p", "90", "-i", "1000"},
-        ChildProcess::Env{}, out_, out_);
-  }
-  std::optional<long> stop_max_us() {
-    if (!child_) return std::nullopt;
-    child_->send_signal(SIGINT);  // it prints its summary and exits
-    child_->wait_for(std::chrono::seconds(5));
-    std::smatch max;
-    const std::string text = read_file(out_);
-    if (!std::regex_search(text, max, std::regex(R"(Max:\s+(\d+))"))) return std::nullopt;
-    return std::stol(max[1]);
-  }
-
- private:
-  std::string out_;
-  std::unique_ptr<ChildProcess> child_;
-};
 }  // namespace
 
 TEST(ScenarioGraph, RealtimeClockRunsOnTheWallClock) {
@@ -63,12 +37,11 @@ TEST(ScenarioGraph, RealtimeClockRunsOnTheWallClock) {
   const bool have_burst = std::regex_search(run.result.err, burst, std::regex("longest burst (\\d+)"));
   const bool held = run.result.status == 0 && have_late && have_burst && std::stoi(late[1]) < 400 &&
                     std::stoi(burst[1]) < 10 && run.result.err.find("safe stop") == std::string::npos;
-  // A machine that itself stalled for 8 ms or more (cyclictest beside the run, at a higher
-  // priority than the plant) cannot hold a 10-period watchdog: the safe stop is then the right
-  // outcome, and the test says so instead of blaming the graph.
-  if (!held && floor_max_us && *floor_max_us >= 8000)
-    GTEST_SKIP() << "the machine stalled " << *floor_max_us << " us itself during the run (cyclictest): "
-                 << (have_late ? late.str() : std::string("no summary")) << ", "
+  // A machine that itself stalled (cyclictest beside the run, at a higher priority than the
+  // plant) cannot hold a 10-period watchdog: the safe stop is then the right outcome, and the test
+  // says so instead of blaming the graph.
+  if (const std::string stalled = floor.stalled(); !held && !stalled.empty())
+    GTEST_SKIP() << stalled << ": " << (have_late ? late.str() : std::string("no summary")) << ", "
                  << (have_burst ? burst.str() : std::string("")) << "; exit " << run.result.status;
   ASSERT_EQ(run.result.status, 0) << run.result.err << "\ncyclictest max " << floor_max_us.value_or(-1) << " us";
   EXPECT_GE(wall_s, 4.0) << "4 s of plant time cannot take less wall time in real time";
