@@ -9,7 +9,7 @@ packages=(
   libsimbody-dev libeigen3-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libzstd-dev liblz4-dev zlib1g-dev
   libgtest-dev libgmock-dev
-  graphviz gnuplot-nox iproute2 procps rt-tests stress-ng tshark
+  graphviz gnuplot-nox iproute2 iputils-ping ethtool procps rt-tests stress-ng tshark
   cyclonedds-dev cyclonedds-tools
   openssl libssl-dev
   libwebsocketpp-dev libasio-dev

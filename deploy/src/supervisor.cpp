@@ -203,7 +203,13 @@ class Graph {
           if (check_remote(rows_[i], safe_stop_ok)) return true;
           continue;
         }
-        if (split && finishing_rows && reported_finished(rows_[i])) return true;
+        // Here too its final status comes before its exit: the other host may act on it first.
+        if (split && finishing_rows) {
+          if (const std::optional<ProcessStatus> final_status = reported_final(rows_[i])) {
+            if (final_status->state() == LifecycleState::LIFECYCLE_FINISHED || safe_stop_ok) return true;
+            throw std::runtime_error(fmt::format("process '{}' failed: {}", rows_[i].name, lifecycle::describe(*final_status)));
+          }
+        }
         ChildProcess& child = *children_[i];
         if (const auto status = child.poll()) {
           if (rows_[i].may_finish && (*status == 0 || (safe_stop_ok && *status == plant::kExitSafeStop))) return true;
@@ -303,10 +309,13 @@ class Graph {
                                                     fmt::join(silent, ", ")),
                        fmt::join(all, "; "));
   }
-  bool reported_finished(const ProcessRow& row) const {
-    if (row.participant.empty()) return false;
+  // Its final status (finished or failed) on trep/lifecycle, if it reported one.
+  std::optional<ProcessStatus> reported_final(const ProcessRow& row) const {
+    if (row.participant.empty()) return std::nullopt;
     const std::optional<ProcessStatus> status = lifecycle_.of(row.participant);
-    return status && status->state() == LifecycleState::LIFECYCLE_FINISHED;
+    if (!status || (status->state() != LifecycleState::LIFECYCLE_FINISHED && status->state() != LifecycleState::LIFECYCLE_FAILED))
+      return std::nullopt;
+    return status;
   }
   // A row on another host: its lifecycle says whether it finished, failed, or was lost (its
   // participant left the domain, or its lease expired, without a final status).

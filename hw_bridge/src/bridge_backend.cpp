@@ -366,6 +366,8 @@ Status BridgeBackend::write(const plant::Command& command) {
     safe_stop_ = true;
     if (command.stop == plant::StopReason::Watchdog) {
       transition(BridgeState::Fault, "safe stop: the driver's watchdog (no fresh command from the controller)");
+    } else if (command.stop == plant::StopReason::StartupWatchdog) {
+      transition(BridgeState::Fault, "safe stop: the driver's watchdog (no fresh command from the controller since the start)");
     } else if (command.stop == plant::StopReason::UnsupportedMode) {
       transition(BridgeState::Fault, "safe stop: refused a torque command (the robot takes joint rates only)");
     }

@@ -222,6 +222,33 @@ TEST(CommandGate, WatchdogIsArmedByTheFirstUsableCommand) {
   EXPECT_EQ(gate.counters().max_late_burst, 0u) << "start-up lateness is not a burst the watchdog sees";
 }
 
+// A controller that never answers in time (a link slower than the period) is a fault, once the
+// start-up allowance is used up; a first answer within it arms the ordinary watchdog instead.
+TEST(CommandGate, NoAnswerInTimeSinceTheStartIsAStartupWatchdogStop) {
+  CommandGate gate(params(), sim_caps(), 2, CommandMode::Torque);
+  const model::RobotState rest;
+  const std::uint64_t allowance = CommandGate::kStartupAllowance * 2;
+  for (std::uint64_t k = 1; k < allowance; ++k) gate.decide(nullptr, rest);
+  EXPECT_FALSE(gate.stopped()) << "still within the allowance";
+  gate.decide(nullptr, rest);
+  EXPECT_EQ(gate.stop_reason(), StopReason::StartupWatchdog);
+  EXPECT_STREQ(to_string(gate.stop_reason()), "watchdog: no usable answer since the start");
+
+  CommandGate answered(params(), sim_caps(), 2, CommandMode::Torque);
+  Command command;
+  command.tau_nm = Vec3(0.1, 0, 0);
+  for (std::uint64_t k = 1; k < allowance; ++k) answered.decide(nullptr, rest);
+  answered.decide(&command, rest);
+  EXPECT_FALSE(answered.stopped()) << "the first answer came within the allowance";
+  answered.decide(nullptr, rest);
+  answered.decide(nullptr, rest);
+  EXPECT_EQ(answered.stop_reason(), StopReason::Watchdog) << "then 2 late periods are the ordinary watchdog's";
+
+  CommandGate off(params(), sim_caps(), 0, CommandMode::Torque);
+  for (std::uint64_t k = 0; k < 10 * allowance; ++k) off.decide(nullptr, rest);
+  EXPECT_FALSE(off.stopped()) << "watchdog_periods 0 disables both";
+}
+
 TEST(CommandGate, NonFiniteCommandsAreRejectedNeverApplied) {
   CommandGate gate(params(), sim_caps(), 0, CommandMode::Torque);
   const model::RobotState rest;

@@ -88,11 +88,14 @@ gtest_discover_tests(test_security TEST_FILTER "Security.AnIdentity*:Security.An
 # (README "DDS Security": in about one secure start in twenty, two participants never match).
 gtest_discover_tests(test_security TEST_FILTER "Security.TheSecure*:Security.AnUnauthenticated*:Security.AForged*"
                      TEST_LIST secure_graph_tests PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The graph split across two network namespaces (domains 186-189, 222-224). Runs alone: it times leases.
+# The graph split across two network namespaces (domains 186-189, 222-227). Runs alone: it times leases.
+# A link delay in user space (the kernel has no sch_netem), between the split graph's two hosts.
+add_executable(trep_delay_link ../support/delay_link.cpp)
+target_link_libraries(trep_delay_link PRIVATE trep_config)
 add_executable(test_multihost test_multihost.cpp)
 target_link_libraries(test_multihost PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_multihost PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
-add_dependencies(test_multihost ${graph_programs})
+add_dependencies(test_multihost ${graph_programs} trep_delay_link trep-topic)
 gtest_discover_tests(test_multihost TEST_FILTER "-MultiHost.ASecure*" TEST_LIST multihost_tests
                      PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # The secure split starts a whole secure graph: label secure_graph, as above.

@@ -26,16 +26,31 @@ constexpr int kDomainServer = 189;
 constexpr int kDomainPeers = 222;
 constexpr int kDomainSecurePeers = 223;
 constexpr int kDomainLostPeers = 224;
+constexpr int kDomainServerRestart = 225;
+constexpr int kDomainDelayedLockstep = 226;
+constexpr int kDomainSlowLink = 227;
 
-// Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2).
+// Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2). With `delay_us` >= 0 the
+// link between them runs through a third namespace, where trep_delay_link holds every frame that
+// long each way (netem's delay: this kernel has no sch_netem).
 class TwoHosts {
  public:
-  explicit TwoHosts(int n)
+  explicit TwoHosts(int n, long delay_us = -1)
       : tag_(std::to_string(getpid() % 100000) + "_" + std::to_string(n)),
         subnet_("10.231." + std::to_string(n) + ".") {
     ip({"netns", "add", control()});
     ip({"netns", "add", robot()});
-    ip({"link", "add", control_link(), "type", "veth", "peer", "name", robot_link()});
+    if (delay_us < 0) {
+      ip({"link", "add", control_link(), "type", "veth", "peer", "name", robot_link()});
+    } else {
+      ip({"netns", "add", middle()});
+      ip({"link", "add", control_link(), "type", "veth", "peer", "name", "tmc" + tag_});
+      ip({"link", "add", robot_link(), "type", "veth", "peer", "name", "tmr" + tag_});
+      for (const std::string& end : {"tmc" + tag_, "tmr" + tag_}) {
+        ip({"link", "set", end, "netns", middle()});
+        ip({"-n", middle(), "link", "set", end, "up"});
+      }
+    }
     ip({"link", "set", control_link(), "netns", control()});
     ip({"link", "set", robot_link(), "netns", robot()});
     ip({"-n", control(), "addr", "add", control_address() + "/24", "dev", control_link()});
@@ -43,13 +58,40 @@ class TwoHosts {
     for (const std::string& ns : {control(), robot()}) ip({"-n", ns, "link", "set", "lo", "up"});
     ip({"-n", control(), "link", "set", control_link(), "up"});
     ip({"-n", robot(), "link", "set", robot_link(), "up"});
+    if (delay_us < 0) return;
+    // A veth leaves a UDP checksum to the receiving end (checksum offload): a frame that the delay
+    // link copies would arrive with it unfilled and be dropped. The hosts fill it in themselves.
+    for (const auto& [ns, link] : {std::pair{control(), control_link()}, std::pair{robot(), robot_link()}}) {
+      const ProgramResult r = run_program(in(ns, {"/usr/sbin/ethtool", "-K", link, "tx", "off"}));
+      if (r.status != 0) throw std::runtime_error("ethtool -K " + link + " tx off: " + r.err);
+    }
+    delay_ = std::make_unique<trep::ChildProcess>(
+        "delay link", in(middle(), {binary("tests/integration/trep_delay_link"), "tmc" + tag_, "tmr" + tag_, "--delay-us",
+                                    std::to_string(delay_us), "--fifo-priority", "85"}),
+        trep::ChildProcess::Env{}, delay_out_.file("out"), delay_out_.file("err"));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (delay_link_err().find(" us each way") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (delay_link_err().find(" us each way") == std::string::npos)
+      throw std::runtime_error("trep_delay_link did not start: " + delay_link_err());
   }
   ~TwoHosts() {
-    // Deleting a namespace deletes its end of the veth pair, and with it the other end.
-    for (const std::string& ns : {control(), robot()}) run_program({"/usr/sbin/ip", "netns", "del", ns});
+    delay_.reset();
+    // Deleting a namespace deletes its end of each veth pair, and with it the other end.
+    for (const std::string& ns : {control(), robot(), middle()}) run_program({"/usr/sbin/ip", "netns", "del", ns});
+  }
+  std::string delay_link_err() const { return read_file(delay_out_.file("err")); }
+  // The round trip control -> robot -> control (20 pings): its average in ms, or -1.
+  double ping_rtt_ms() const {
+    const ProgramResult r = run_program(in(control(), {"/usr/bin/ping", "-q", "-c", "20", "-i", "0.01", address_of("robot")}));
+    const std::size_t at = r.out.find("rtt min/avg/max/mdev = ");
+    if (at == std::string::npos) return -1;
+    const std::size_t avg = r.out.find('/', at + 23) + 1;
+    return std::stod(r.out.substr(avg));
   }
   std::string control() const { return "trepc" + tag_; }
   std::string robot() const { return "trepr" + tag_; }
+  std::string middle() const { return "trepm" + tag_; }
   std::string control_link() const { return "tvc" + tag_; }
   std::string robot_link() const { return "tvr" + tag_; }
   std::string control_address() const { return subnet_ + "1"; }
@@ -80,6 +122,8 @@ class TwoHosts {
     if (r.status != 0) throw std::runtime_error("ip " + args.front() + ": " + r.err);
   }
   std::string tag_, subnet_;
+  TempDir delay_out_{"trep_delay_link"};
+  std::unique_ptr<trep::ChildProcess> delay_;
 };
 
 // How the split graph's participants find each other: the discovery server on `host`, or by
@@ -223,12 +267,31 @@ TEST(MultiHost, ASecureSplitEqualsThePlainSingleHostRun) {
   EXPECT_EQ(split.robot_metrics, single.metrics_text);
 }
 
-// Real time across the link: the run completes on the wall clock and its late periods (the
-// commands that missed their period) are in metrics.json. (No delay is added: this kernel has no
-// netem qdisc.)
+// A lockstep split over a link that delays every frame by 100 us each way (the issue's `tc netem
+// delay 100us`; ping proves the delay) is still the single-host run bit for bit: lockstep waits.
+TEST(MultiHost, ALockstepSplitOverADelayedLinkStillEqualsTheSingleHostRun) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(9, 100);
+  EXPECT_GE(hosts.ping_rtt_ms(), 0.2) << "two 100 us delays per round trip";
+  TempDir dir("trep_split");
+  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
+  const SplitRun split = run_split(hosts, write_split_config(dir, server_on(hosts, "control")), kDomainDelayedLockstep, flags);
+  ASSERT_EQ(split.control.status, 0) << split.control.err;
+  ASSERT_TRUE(split.robot_status.has_value());
+  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
+  EXPECT_GT(hosts.robot_rx_packets(), 4000);
+  const ScenarioRun single = run_scenario(kDomainDelayedLockstep, flags);
+  ASSERT_EQ(single.result.status, 0) << single.result.err;
+  EXPECT_EQ(split.control_metrics, single.metrics_text);
+  EXPECT_EQ(split.robot_metrics, single.metrics_text);
+}
+
+// Real time across a link delayed 100 us each way: the run completes on the wall clock and its
+// late periods (the commands that missed their period) are reported.
 TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
   if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
-  TwoHosts hosts(3);
+  TwoHosts hosts(3, 100);
+  EXPECT_GE(hosts.ping_rtt_ms(), 0.2) << "two 100 us delays per round trip";
   TempDir dir("trep_split");
   const std::string config = write_split_config(dir, server_on(hosts, "control"));
   MachineFloor floor(dir);
@@ -244,6 +307,29 @@ TEST(MultiHost, RealTimeAcrossTheLinkReportsItsLatePeriods) {
   // late_periods only when there were some (none is a possible outcome over a quiet link: seen in CI).
   EXPECT_NE(run.robot_err.find("late commands "), std::string::npos) << run.robot_err;
   EXPECT_NE(run.control.err.find("real-time"), std::string::npos);
+}
+
+// A link delayed 1 ms each way: every answer comes a round trip of 2 ms after its state, beyond
+// the 1 ms period, so no answer is ever in time and real time ends in the plant's start-up
+// watchdog's safe stop (50 x 10 periods), and the robot's launcher says so and fails.
+TEST(MultiHost, RealTimeOverALinkSlowerThanThePeriodEndsInTheWatchdogsSafeStop) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(10, 1000);
+  EXPECT_GE(hosts.ping_rtt_ms(), 2.0) << "two 1 ms delays per round trip";
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, server_on(hosts, "control"));
+  const SplitRun run = run_split(hosts, config, kDomainSlowLink, {"--law", "pivs", "--no-plots", "--clock", "realtime"});
+  ASSERT_TRUE(run.robot_status.has_value());
+  EXPECT_NE(*run.robot_status, 0) << run.robot_err;
+  // 500 periods late in a row: periods 0..499.
+  EXPECT_NE(run.robot_err.find("the run ended in a safe stop (watchdog: no usable answer since the start) from period 499"),
+            std::string::npos)
+      << run.robot_err;
+  // Both launchers name the plant's stop, not what ended after it.
+  const std::string named = "failed: trep_plant_sim failed (safe stop (watchdog: no usable answer since the start)";
+  EXPECT_NE(run.robot_err.find("process 'plant_sim' " + named), std::string::npos) << run.robot_err;
+  EXPECT_NE(run.control.status, 0);
+  EXPECT_NE(run.control.err.find("process 'plant_sim' on host 'robot' " + named), std::string::npos) << run.control.err;
 }
 
 // The control host's processes die mid-run (kill -9, no final status): within the participants'
@@ -288,20 +374,11 @@ TEST(MultiHost, AProcessLostOnTheOtherHostIsReportedByNameWithoutAServer) {
   expect_the_lost_control_host_named(8, kDomainLostPeers, false);
 }
 
-// The discovery server only introduces participants: killed once the graph has matched, the run
-// goes on to its end. (Restarted mid-run it re-introduces the graph's participants to each other,
-// which once cost a lockstep run a state sample: not tested here until that is understood.)
-TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
-  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
-  TwoHosts hosts(5);
-  TempDir dir("trep_split");
-  const std::string config = write_split_config(dir, server_on(hosts, "control"), write_line_and_hold_config(dir, 10));
-  SplitLaunch split(hosts, config, kDomainServer, {"--law", "pivs", "--no-plots"});
-  ASSERT_TRUE(split.plant_running()) << split.robot_err();
-  // After the graph's last discovery change: the trajectory drops its state reader once its plan is
-  // out, and only the server relays that removal. Killed before it did, the plant's reliable writer
-  // keeps waiting on the gone reader, its history fills (5,000 samples) and the run stalls (seen:
-  // 4 runs in 14). The README says so; here the server dies after matching, as the test's name says.
+// Kills the control launcher's discovery server once the graph has matched: after its last
+// discovery change, the trajectory dropping its state reader once its plan is out, which only the
+// server relays. Killed before it did, the plant's reliable writer keeps waiting on the gone reader,
+// its history fills (5,000 samples) and the run stalls (seen: 4 runs in 14; the README says so).
+void kill_the_server_after_matching(const SplitLaunch& split) {
   const auto plan_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (read_file(split.control_out.file("err")).find("published plan") == std::string::npos &&
          std::chrono::steady_clock::now() < plan_deadline)
@@ -324,6 +401,19 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
   }
   ASSERT_NE(server, 0) << "no fast-discovery-server under the control launcher";
   kill(server, SIGKILL);
+}
+
+// The discovery server only introduces participants: killed once the graph has matched, the run
+// goes on to its end.
+TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(5);
+  TempDir dir("trep_split");
+  const std::string config = write_split_config(dir, server_on(hosts, "control"), write_line_and_hold_config(dir, 10));
+  SplitLaunch split(hosts, config, kDomainServer, {"--law", "pivs", "--no-plots"});
+  ASSERT_TRUE(split.plant_running()) << split.robot_err();
+  kill_the_server_after_matching(split);
+  if (HasFatalFailure()) return;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
 
   const std::optional<int> control_status = split.control.wait_for(std::chrono::seconds(60));
@@ -332,4 +422,44 @@ TEST(MultiHost, TheDiscoveryServerStoppedMidRunDoesNotStopTheRun) {
   EXPECT_EQ(*control_status, 0) << read_file(split.control_out.file("err"));
   EXPECT_EQ(*robot_status, 0) << read_file(split.robot_out.file("err"));
   EXPECT_FALSE(read_file(split.control_out.file("metrics.json")).empty());
+}
+
+// The server killed mid-run and restarted by hand (README "Two computers"): the graph's clients,
+// which noticed its loss within the 3 s lease, introduce themselves to it again, so a process that
+// joins later (trep-topic, on the robot) finds both hosts' processes within 5 s of the restart,
+// and the run, which never needed the server, goes on to its end.
+TEST(MultiHost, ARestartedDiscoveryServerIntroducesALateJoinerWithinFiveSeconds) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root";
+  TwoHosts hosts(4);
+  TempDir dir("trep_split");
+  // 92 s of plant time: a lockstep run that lasts beyond the restart and the late join (15-30 s wall).
+  const std::string config = write_split_config(dir, server_on(hosts, "control"), write_line_and_hold_config(dir, 90));
+  SplitLaunch split(hosts, config, kDomainServerRestart, {"--law", "pivs", "--no-plots"});
+  ASSERT_TRUE(split.plant_running()) << split.robot_err();
+  kill_the_server_after_matching(split);
+  if (HasFatalFailure()) return;
+  std::this_thread::sleep_for(std::chrono::seconds(4));  // past the lease: every client has dropped the server
+  const std::string locator = hosts.control_address() + ":11811";
+  trep::ChildProcess restarted("discovery server",
+                               TwoHosts::in(hosts.control(), {"/usr/bin/fast-discovery-server", "-i", "0", "-l",
+                                                              hosts.control_address(), "-p", "11811", "-x",
+                                                              source("deploy/discovery_server.xml")}),
+                               {}, dir.file("server.out"), dir.file("server.err"));
+  const auto restarted_at = std::chrono::steady_clock::now();
+  const ProgramResult late = run_program(
+      TwoHosts::in(hosts.robot(), {binary("tools/trep_topic/trep-topic"), "list", "--domain", std::to_string(kDomainServerRestart),
+                                   "--timeout", "5", "--qos", source("deploy/qos_multihost.xml")}),
+      {{"ROS_DISCOVERY_SERVER", locator}}, std::chrono::seconds(30));
+  const double late_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - restarted_at).count();
+  EXPECT_EQ(late.status, 0) << late.err;
+  EXPECT_NE(late.out.find("writer trep_plant_sim"), std::string::npos) << late.out << late.err;
+  EXPECT_NE(late.out.find("writer trep_controller"), std::string::npos) << late.out << late.err;
+  EXPECT_LT(late_s, 8.0) << "trep-topic listens 5 s at most, and starts and ends within 3";
+  EXPECT_FALSE(split.control.wait_for(std::chrono::seconds(0)).has_value()) << "the run was over before the late join";
+
+  const std::optional<int> control_status = split.control.wait_for(std::chrono::seconds(120));
+  const std::optional<int> robot_status = split.robot.wait_for(std::chrono::seconds(30));
+  ASSERT_TRUE(control_status.has_value() && robot_status.has_value());
+  EXPECT_EQ(*control_status, 0) << read_file(split.control_out.file("err"));
+  EXPECT_EQ(*robot_status, 0) << read_file(split.robot_out.file("err"));
 }

@@ -15,6 +15,7 @@ const char* to_string(StopReason reason) {
   switch (reason) {
     case StopReason::None: return "none";
     case StopReason::Watchdog: return "watchdog";
+    case StopReason::StartupWatchdog: return "watchdog: no usable answer since the start";
     case StopReason::UnsupportedMode: return "a command in a mode this plant cannot take";
     case StopReason::Requested: return "stop requested";
   }
@@ -66,10 +67,13 @@ const Command& CommandGate::decide(const Command* fresh, const model::RobotState
   counters_.late += late;
   if (!have_fresh_) counters_.late_before_first += late;
   consecutive_late_ += late;
-  // Armed by the first usable command: until then the safe command is held anyway.
+  // Armed by the first usable command: until then the safe command is held anyway, and only a
+  // controller that never answers in time within the start-up allowance is a fault.
   if (have_fresh_) {
     if (consecutive_late_ > counters_.max_late_burst) counters_.max_late_burst = consecutive_late_;
     if (watchdog_periods_ > 0 && consecutive_late_ >= watchdog_periods_) latch(StopReason::Watchdog);
+  } else if (watchdog_periods_ > 0 && !usable && consecutive_late_ >= kStartupAllowance * watchdog_periods_) {
+    latch(StopReason::StartupWatchdog);
   }
   if (usable) {
     held_ = *fresh;

@@ -19,7 +19,8 @@ const char* to_string(Status status);
 
 // Why the driver holds the safe command: its watchdog, a command the plant cannot take, or a stop
 // requested (by the plant itself, an e-stop, a limit).
-enum class StopReason { None, Watchdog, UnsupportedMode, Requested };
+// StartupWatchdog: no usable answer since the start within CommandGate's start-up allowance.
+enum class StopReason { None, Watchdog, StartupWatchdog, UnsupportedMode, Requested };
 const char* to_string(StopReason reason);
 
 // The command held over one control period.

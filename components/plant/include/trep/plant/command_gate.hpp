@@ -2,7 +2,8 @@
 // Decides, once per control period, which command the plant holds over it: the fresh answer to
 // the current state if it is usable, else the previous one (late), and the safe command once
 // watchdog_periods periods in a row went without a usable answer (armed by the first usable
-// command: until then the safe command is held anyway), or a command the plant cannot
+// command: until then the safe command is held anyway, and kStartupAllowance times as many late
+// periods in a row are a fault too: a controller that never answers in time), or a command the plant cannot
 // take arrived, or the caller stopped it (e-stop, limits). The safe stop latches until reset().
 // Pure logic: no clock, no transport, no allocation; real-time safe.
 #include <cstdint>
@@ -22,6 +23,9 @@ struct GateCounters {
 
 class CommandGate {
  public:
+  // Before the first usable answer the watchdog allows this many times its periods: a controller's
+  // first answers come late while it warms up (12 periods seen in a healthy real-time start).
+  static constexpr std::uint64_t kStartupAllowance = 50;
   // watchdog_periods = 0 disables the watchdog. The plant holds safe_command(initial_mode) until
   // the first usable command.
   CommandGate(const model::ModelParams& params, const Capabilities& capabilities, int watchdog_periods,
