@@ -19,6 +19,7 @@
 #include "trep/components/realtime.hpp"
 #include "trep/components/shm_files.hpp"
 #include "trep/components/shutdown.hpp"
+#include "trep/plant/command_gate.hpp"
 
 namespace trep::plant {
 namespace {
@@ -128,7 +129,9 @@ void add_plant_node_flags(CLI::App& app, PlantNodeOptions& options, std::string&
                  "(default 0.8)")
       ->check(positive_up_to(1.0));
   app.add_option("--watchdog-periods", driver.watchdog_periods,
-                 "realtime: periods without a fresh command before the safe stop latches (default 10, 0 off)")
+                 fmt::format("realtime: periods without a fresh command before the safe stop latches (default 10, 0 off); "
+                             "before the first fresh command {} times as many",
+                             CommandGate::kStartupAllowance))
       ->check(integer_in(0, 1000));
   app.add_option("--rt-priority", options.rt_priority,
                  fmt::format("realtime: SCHED_FIFO priority and locked memory for every thread (default {}; 0: normal "
