@@ -220,6 +220,12 @@ int main(int argc, char** argv) {
     }
     if (config.graph.empty()) config.graph = "launch-" + std::to_string(getpid());
     if (secure) config.security.enabled = true;
+    // Found by trying it: the graph never becomes ready (README "Two computers", 7).
+    if (config.security.enabled && !config.discovery_server.host.empty())
+      throw std::invalid_argument(fmt::format(
+          "{}{}: discovery_server: a secure graph never becomes ready through Fast DDS 2.9.1's discovery server "
+          "(README \"Two computers\"); use discovery_peers (deploy/multihost_secure.yaml)",
+          secure ? "--secure with " : "", config_file));
     if (!security_dir.empty()) config.security.dir = std::filesystem::absolute(security_dir).string();
     try {
       trep::deploy::prepare_security(config.security, trep::source_path(""));
