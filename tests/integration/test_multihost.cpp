@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <iostream>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -38,6 +39,51 @@ class TwoHosts {
   explicit TwoHosts(int n, long delay_us = -1)
       : tag_(std::to_string(getpid() % 100000) + "_" + std::to_string(n)),
         subnet_("10.231." + std::to_string(n) + ".") {
+    try {
+      set_up(delay_us);
+    } catch (...) {
+      remove();  // the destructor does not run for a constructor that throws
+      throw;
+    }
+  }
+  ~TwoHosts() { remove(); }
+  std::string delay_link_err() const { return read_file(delay_out_.file("err")); }
+  // The round trip control -> robot -> control (20 pings): its average in ms, or -1.
+  double ping_rtt_ms() const {
+    const ProgramResult r = run_program(in(control(), {"/usr/bin/ping", "-q", "-c", "20", "-i", "0.01", address_of("robot")}));
+    const std::size_t at = r.out.find("rtt min/avg/max/mdev = ");
+    if (at == std::string::npos) return -1;
+    const std::size_t avg = r.out.find('/', at + 23) + 1;
+    return std::stod(r.out.substr(avg));
+  }
+  std::string control() const { return "trepc" + tag_; }
+  std::string robot() const { return "trepr" + tag_; }
+  std::string middle() const { return "trepm" + tag_; }
+  std::string control_link() const { return "tvc" + tag_; }
+  std::string robot_link() const { return "tvr" + tag_; }
+  std::string control_address() const { return subnet_ + "1"; }
+  std::string address_of(const std::string& host) const { return subnet_ + (host == "control" ? "1" : "2"); }
+  // Packets the robot's end of the link received.
+  long robot_rx_packets() const {
+    const ProgramResult r =
+        run_program({"/usr/sbin/ip", "netns", "exec", robot(), "cat", "/sys/class/net/" + robot_link() + "/statistics/rx_packets"});
+    return r.status == 0 ? std::stol(r.out) : -1;
+  }
+  // The multicast groups joined on either host's interfaces (`ip maddr`).
+  std::string multicast_groups() const {
+    std::string groups;
+    for (const std::string& ns : {control(), robot()}) groups += run_program({"/usr/sbin/ip", "-n", ns, "maddr", "show"}).out;
+    return groups;
+  }
+  // argv run inside namespace `ns`.
+  static std::vector<std::string> in(const std::string& ns, std::vector<std::string> argv) {
+    argv.insert(argv.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
+    return argv;
+  }
+
+ private:
+  // Namespaces and links; with a delay, the middle namespace and its delay line.
+  void set_up(long delay_us) {
     ip({"netns", "add", control()});
     ip({"netns", "add", robot()});
     if (delay_us < 0) {
@@ -75,46 +121,16 @@ class TwoHosts {
     if (delay_link_err().find(" us each way") == std::string::npos)
       throw std::runtime_error("trep_delay_link did not start: " + delay_link_err());
   }
-  ~TwoHosts() {
-    delay_.reset();
+  // Also after a set-up that failed halfway: a link not yet moved is still in this namespace.
+  void remove() {
+    if (delay_) {
+      delay_.reset();  // it says how late it sent the frames
+      std::cerr << delay_link_err();
+    }
     // Deleting a namespace deletes its end of each veth pair, and with it the other end.
     for (const std::string& ns : {control(), robot(), middle()}) run_program({"/usr/sbin/ip", "netns", "del", ns});
+    for (const std::string& link : {control_link(), robot_link()}) run_program({"/usr/sbin/ip", "link", "del", link});
   }
-  std::string delay_link_err() const { return read_file(delay_out_.file("err")); }
-  // The round trip control -> robot -> control (20 pings): its average in ms, or -1.
-  double ping_rtt_ms() const {
-    const ProgramResult r = run_program(in(control(), {"/usr/bin/ping", "-q", "-c", "20", "-i", "0.01", address_of("robot")}));
-    const std::size_t at = r.out.find("rtt min/avg/max/mdev = ");
-    if (at == std::string::npos) return -1;
-    const std::size_t avg = r.out.find('/', at + 23) + 1;
-    return std::stod(r.out.substr(avg));
-  }
-  std::string control() const { return "trepc" + tag_; }
-  std::string robot() const { return "trepr" + tag_; }
-  std::string middle() const { return "trepm" + tag_; }
-  std::string control_link() const { return "tvc" + tag_; }
-  std::string robot_link() const { return "tvr" + tag_; }
-  std::string control_address() const { return subnet_ + "1"; }
-  std::string address_of(const std::string& host) const { return subnet_ + (host == "control" ? "1" : "2"); }
-  // Packets the robot's end of the link received.
-  long robot_rx_packets() const {
-    const ProgramResult r =
-        run_program({"/usr/sbin/ip", "netns", "exec", robot(), "cat", "/sys/class/net/" + robot_link() + "/statistics/rx_packets"});
-    return r.status == 0 ? std::stol(r.out) : -1;
-  }
-  // The multicast groups joined on either host's interfaces (`ip maddr`).
-  std::string multicast_groups() const {
-    std::string groups;
-    for (const std::string& ns : {control(), robot()}) groups += run_program({"/usr/sbin/ip", "-n", ns, "maddr", "show"}).out;
-    return groups;
-  }
-  // argv run inside namespace `ns`.
-  static std::vector<std::string> in(const std::string& ns, std::vector<std::string> argv) {
-    argv.insert(argv.begin(), {"/usr/sbin/ip", "netns", "exec", ns});
-    return argv;
-  }
-
- private:
   static void ip(const std::vector<std::string>& args) {
     std::vector<std::string> argv = {"/usr/sbin/ip"};
     argv.insert(argv.end(), args.begin(), args.end());

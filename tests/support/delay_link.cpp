@@ -17,6 +17,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <algorithm>
 #include <cstring>
 #include <deque>
 #include <iostream>
@@ -66,6 +67,7 @@ struct Frame {
 struct Direction {
   int in = -1, out = -1;
   std::uint64_t forwarded = 0, send_failures = 0;
+  std::chrono::nanoseconds late_sum{0}, late_max{0};  // sent after the due time, by how much
 };
 
 // Takes what arrives on `d.in`, sends it on `d.out` once due; until a stop is requested.
@@ -75,10 +77,14 @@ void forward(Direction& d, std::chrono::microseconds delay) {
   while (!stop_requested) {
     const Clock::time_point now = Clock::now();
     while (!queue.empty() && queue.front().due <= now) {
-      if (send(d.out, queue.front().bytes.data(), queue.front().bytes.size(), 0) < 0)
+      if (send(d.out, queue.front().bytes.data(), queue.front().bytes.size(), 0) < 0) {
         ++d.send_failures;
-      else
+      } else {
         ++d.forwarded;
+        const auto late = Clock::now() - queue.front().due;
+        d.late_sum += late;
+        d.late_max = std::max(d.late_max, std::chrono::duration_cast<std::chrono::nanoseconds>(late));
+      }
       queue.pop_front();
     }
     // Wait for a frame, or the next one's due time, or 10 ms (to see a stop request).
@@ -138,9 +144,14 @@ int main(int argc, char** argv) {
   std::cerr << "trep_delay_link: " << a << " <-> " << b << ", " << delay_us << " us each way\n";
   forward(a_to_b, delay);
   backward.join();
+  const std::uint64_t forwarded = a_to_b.forwarded + b_to_a.forwarded;
+  const double late_mean_us =
+      forwarded == 0 ? 0.0 : std::chrono::duration<double, std::micro>(a_to_b.late_sum + b_to_a.late_sum).count() / forwarded;
+  const double late_max_us = std::chrono::duration<double, std::micro>(std::max(a_to_b.late_max, b_to_a.late_max)).count();
   std::cerr << "trep_delay_link: forwarded " << a_to_b.forwarded << " frames " << a << " -> " << b << ", "
             << b_to_a.forwarded << " " << b << " -> " << a << "; " << a_to_b.send_failures + b_to_a.send_failures
-            << " could not be sent\n";
+            << " could not be sent; sent after their due time by " << late_mean_us << " us on average, " << late_max_us
+            << " us at most\n";
   close(a_to_b.in);
   close(a_to_b.out);
   return 0;
