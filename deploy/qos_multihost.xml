@@ -11,9 +11,6 @@
       <transport_descriptor>
         <transport_id>trep_udp</transport_id>
         <type>UDPv4</type>
-        <!-- discovery_peers: announce to the well-known ports of participants 0..15 of each host
-             (a host runs up to 7: its processes, the launcher, trep-topic) -->
-        <maxInitialPeersRange>16</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 

@@ -4,6 +4,7 @@
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -139,6 +140,18 @@ SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees
     if (end == std::string_view::npos) break;
     rest.remove_prefix(end + 1);
   }
+  // Participants only discover each other directly (SPDP relays no one): each must announce itself
+  // to every participant id a host may run, or two beyond the range never meet (Fast DDS's default: 4).
+  bool udp = false;
+  for (const auto& transport : qos.transport().user_transports)
+    if (auto* descriptor = dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(transport.get())) {
+      descriptor->maxInitialPeersRange = std::max(descriptor->maxInitialPeersRange, kParticipantsPerHost);
+      udp = true;
+    }
+  if (!udp || qos.transport().use_builtin_transports)
+    throw std::runtime_error(fmt::format("{}: the QoS profile must give its own UDPv4 transport and no built-in ones "
+                                         "(deploy/qos_multihost.xml does)",
+                                         kDiscoveryPeersVariable));
   builtin.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE;
   builtin.initialPeersList = peers;
   // One unicast listening locator (any interface, this participant's well-known port) and no

@@ -88,7 +88,7 @@ gtest_discover_tests(test_security TEST_FILTER "Security.AnIdentity*:Security.An
 # (README "DDS Security": in about one secure start in twenty, two participants never match).
 gtest_discover_tests(test_security TEST_FILTER "Security.TheSecure*:Security.AnUnauthenticated*:Security.AForged*"
                      TEST_LIST secure_graph_tests PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The graph split across two network namespaces (domains 186-189, 222-227). Runs alone: it times leases.
+# The graph split across two network namespaces (domains 186-189, 222-228). Runs alone: it times leases.
 # A link delay in user space (the kernel has no sch_netem), between the split graph's two hosts.
 add_executable(trep_delay_link ../support/delay_link.cpp)
 target_link_libraries(trep_delay_link PRIVATE trep_config)

@@ -30,6 +30,7 @@ constexpr int kDomainLostPeers = 224;
 constexpr int kDomainServerRestart = 225;
 constexpr int kDomainDelayedLockstep = 226;
 constexpr int kDomainSlowLink = 227;
+constexpr int kDomainPeersOneHost = 228;
 
 // Two hosts on one machine: control (10.231.N.1) and robot (10.231.N.2). With `delay_us` >= 0 the
 // link between them runs through a third namespace, where trep_delay_link holds every frame that
@@ -257,6 +258,21 @@ TEST(MultiHost, APeerDiscoveredSplitNeedsNoServerAndEqualsTheSingleHostRun) {
   ASSERT_EQ(single.result.status, 0) << single.result.err;
   EXPECT_EQ(read_file(split.control_out.file("metrics.json")), single.metrics_text);
   EXPECT_EQ(read_file(split.robot_out.file("metrics.json")), single.metrics_text);
+}
+
+// By unicast on one host: 6 participants (the launcher's, trajectory, controller, plant, logger,
+// scene), so pairs beyond Fast DDS's default initial-peer range (participant ids 0..3) must still
+// meet. With the default range some pair never matched (3 runs of 3; checked again with the range
+// set back to 4); TREP_DISCOVERY_PEERS widens it whatever the profile says.
+TEST(MultiHost, OnOneHostEveryPairOfAGraphFoundByUnicastMatches) {
+  TempDir out("trep_peers");
+  const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
+  const ProgramResult peers = run_program(launcher_argv(out.path(), kDomainPeersOneHost, flags, ""),
+                                          {{"TREP_DISCOVERY_PEERS", "127.0.0.1"}}, std::chrono::seconds(300));
+  ASSERT_EQ(peers.status, 0) << peers.err;
+  const ScenarioRun plain = run_scenario(kDomainPeersOneHost, flags);
+  ASSERT_EQ(plain.result.status, 0) << plain.result.err;
+  EXPECT_EQ(read_file(out.file("metrics.json")), plain.metrics_text);
 }
 
 // DDS Security across the two hosts (the Discovery Server of this Fast DDS, 2.9.1, does not

@@ -73,6 +73,9 @@ inline constexpr const char* kControllerParticipant = "trep_controller";
 //   unicast to those addresses' well-known ports; nothing multicast, nothing listened for on it.
 enum class SplitDiscovery { none, server, peers };
 inline constexpr const char* kDiscoveryPeersVariable = "TREP_DISCOVERY_PEERS";
+// With TREP_DISCOVERY_PEERS: the participant ids 0..N-1 of each address that a participant
+// announces itself to (a host runs up to 7: its processes, the launcher, trep-topic).
+inline constexpr std::uint32_t kParticipantsPerHost = 16;
 SplitDiscovery use_discovery_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false);
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
