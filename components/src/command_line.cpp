@@ -79,4 +79,9 @@ std::string ip_address_problem(const std::string& address) {
   return "expected an IPv4 or IPv6 address (e.g. 127.0.0.1), got '" + address + "'";
 }
 
+bool is_ipv4_address(const std::string& address) {
+  in_addr parsed{};
+  return inet_pton(AF_INET, address.c_str(), &parsed) == 1;
+}
+
 }  // namespace trep

@@ -14,8 +14,6 @@
 #include <foxgloveTypeObject.h>
 #include <trepTypeObject.h>
 
-#include <arpa/inet.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
@@ -26,6 +24,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "trep/components/command_line.hpp"
 #include "trep/components/paths.hpp"
 #include "trep/components/security.hpp"
 #include "trep/components/shutdown.hpp"
@@ -131,8 +130,7 @@ SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees
   while (true) {
     const std::size_t end = rest.find(';');
     const std::string address(rest.substr(0, end));
-    in_addr parsed{};
-    if (inet_pton(AF_INET, address.c_str(), &parsed) != 1)
+    if (!is_ipv4_address(address))
       throw std::runtime_error(fmt::format("{}: expected IPv4 addresses separated by ';', got '{}'", kDiscoveryPeersVariable, peer_list));
     eprosima::fastrtps::rtps::Locator_t peer;  // UDPv4, port 0: the well-known ports of the domain's participants
     eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, address);

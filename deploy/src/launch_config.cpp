@@ -1,5 +1,3 @@
-#include <arpa/inet.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <stdexcept>
@@ -207,8 +205,7 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     c.discovery_server.host = d["host"].as_string();
     if (!c.hosts.count(c.discovery_server.host)) d["host"].fail("not a host of hosts:");
     c.discovery_server.address = d["address"].as_string();
-    in_addr parsed{};
-    if (inet_pton(AF_INET, c.discovery_server.address.c_str(), &parsed) != 1) d["address"].fail("expected an IPv4 address, e.g. 10.0.0.1");
+    if (!is_ipv4_address(c.discovery_server.address)) d["address"].fail("expected an IPv4 address, e.g. 10.0.0.1");
     if (d.has("port")) c.discovery_server.port = static_cast<int>(d["port"].as_int_in(1024, 65535));
   }
   if (doc.has("discovery_peers")) {
@@ -219,8 +216,7 @@ LaunchConfig load_launch_config(const std::string& path, const std::string& root
     for (const std::string& host : p.keys()) {
       if (!c.hosts.count(host)) p[host].fail("not a host of hosts:");
       const std::string address = p[host].as_string();
-      in_addr parsed{};
-      if (inet_pton(AF_INET, address.c_str(), &parsed) != 1) p[host].fail("expected an IPv4 address, e.g. 10.0.0.2");
+      if (!is_ipv4_address(address)) p[host].fail("expected an IPv4 address, e.g. 10.0.0.2");
       if (!host_of_address.emplace(address, host).second) p[host].fail("the address of " + host_of_address[address] + " too");
       c.discovery_peers[host] = address;
     }

@@ -18,6 +18,8 @@ CLI::Validator positive_up_to(double max, const std::string& unit = "");        
 CLI::Validator integer_in(long min, long max);                                   // min..max
 // "" for an IPv4 or IPv6 literal (e.g. 127.0.0.1, ::1), else what is wrong with it.
 std::string ip_address_problem(const std::string& address);
+// Whether `address` is an IPv4 literal (e.g. 10.0.0.1).
+bool is_ipv4_address(const std::string& address);
 
 // Bounds shared by flags and YAML keys of several programs (README, "Validation ranges").
 inline constexpr double kMaxStartTimeoutS = 600;  // any wait for peers or a command
