@@ -209,6 +209,21 @@ SplitRun run_split(const TwoHosts& hosts, const std::string& config, int domain,
   return run;
 }
 
+// A split run that ended well on both hosts, whose samples crossed the link, and whose metrics on
+// both hosts are the single-host run's with `flags` (on `domain`) bit for bit.
+void expect_the_single_host_run(const TwoHosts& hosts, const SplitRun& split, int domain,
+                                const std::vector<std::string>& flags) {
+  ASSERT_EQ(split.control.status, 0) << split.control.err;
+  ASSERT_TRUE(split.robot_status.has_value());
+  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
+  // 4000 commands (and their acknowledgements) reached the plant over the veth link.
+  EXPECT_GT(hosts.robot_rx_packets(), 4000);
+  const ScenarioRun single = run_scenario(domain, flags);
+  ASSERT_EQ(single.result.status, 0) << single.result.err;
+  EXPECT_EQ(split.control_metrics, single.metrics_text);
+  EXPECT_EQ(split.robot_metrics, single.metrics_text) << "the robot's launcher saw the run live too";
+}
+
 }  // namespace
 
 // Lockstep across the link is the single-host run bit for bit, and the samples went over the wire.
@@ -219,16 +234,7 @@ TEST(MultiHost, ASplitLockstepGraphEqualsTheSingleHostRunAndCrossesTheLink) {
   const std::string config = write_split_config(dir, server_on(hosts, "control"));
   const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
   const SplitRun split = run_split(hosts, config, kDomainSplit, flags);
-  ASSERT_EQ(split.control.status, 0) << split.control.err;
-  ASSERT_TRUE(split.robot_status.has_value());
-  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
-  const long packets = hosts.robot_rx_packets();
-  const ScenarioRun single = run_scenario(kDomainSplit, flags);
-  ASSERT_EQ(single.result.status, 0) << single.result.err;
-  EXPECT_EQ(split.control_metrics, single.metrics_text);
-  EXPECT_EQ(split.robot_metrics, single.metrics_text) << "the robot's launcher saw the run live too";
-  // 4000 commands (and their acknowledgements) reached the plant over the veth link.
-  EXPECT_GT(packets, 4000);
+  expect_the_single_host_run(hosts, split, kDomainSplit, flags);
   EXPECT_NE(split.control.err.find("starting the discovery server"), std::string::npos) << split.control.err;
 }
 
@@ -287,16 +293,9 @@ TEST(MultiHost, ASecureSplitEqualsThePlainSingleHostRun) {
   std::vector<std::string> secure_flags = flags;
   secure_flags.insert(secure_flags.end(), {"--secure", "--security-dir", security.path()});
   const SplitRun split = run_split(hosts, config, kDomainSecurePeers, secure_flags);
-  ASSERT_EQ(split.control.status, 0) << split.control.err;
-  ASSERT_TRUE(split.robot_status.has_value());
-  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
   EXPECT_EQ(split.control.err.find("SECURITY"), std::string::npos) << split.control.err;
   EXPECT_EQ(split.robot_err.find("SECURITY"), std::string::npos) << split.robot_err;
-  EXPECT_GT(hosts.robot_rx_packets(), 4000);
-  const ScenarioRun single = run_scenario(kDomainSecurePeers, flags);
-  ASSERT_EQ(single.result.status, 0) << single.result.err;
-  EXPECT_EQ(split.control_metrics, single.metrics_text);
-  EXPECT_EQ(split.robot_metrics, single.metrics_text);
+  expect_the_single_host_run(hosts, split, kDomainSecurePeers, flags);
 }
 
 // A lockstep split over a link that delays every frame by 100 us each way (the issue's `tc netem
@@ -308,14 +307,7 @@ TEST(MultiHost, ALockstepSplitOverADelayedLinkStillEqualsTheSingleHostRun) {
   TempDir dir("trep_split");
   const std::vector<std::string> flags = {"--law", "pivs", "--no-plots"};
   const SplitRun split = run_split(hosts, write_split_config(dir, server_on(hosts, "control")), kDomainDelayedLockstep, flags);
-  ASSERT_EQ(split.control.status, 0) << split.control.err;
-  ASSERT_TRUE(split.robot_status.has_value());
-  EXPECT_EQ(*split.robot_status, 0) << split.robot_err;
-  EXPECT_GT(hosts.robot_rx_packets(), 4000);
-  const ScenarioRun single = run_scenario(kDomainDelayedLockstep, flags);
-  ASSERT_EQ(single.result.status, 0) << single.result.err;
-  EXPECT_EQ(split.control_metrics, single.metrics_text);
-  EXPECT_EQ(split.robot_metrics, single.metrics_text);
+  expect_the_single_host_run(hosts, split, kDomainDelayedLockstep, flags);
 }
 
 // Real time across a link delayed 100 us each way: the run completes on the wall clock and its
