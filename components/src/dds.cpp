@@ -21,6 +21,7 @@
 #include <memory>
 #include <mutex>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 
@@ -106,7 +107,35 @@ void validate_graph_id(const std::string& graph, const std::string& what) {
 
 std::string graph_partition(const std::string& graph) { return "trep." + graph; }
 
-SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees_everything) {
+namespace {
+// SIMPLE discovery announced by unicast to `peers` (port 0: the well-known ports of the domain's
+// participants), listened for on one unicast locator; `source` names the setting in errors.
+void use_peer_discovery(fdds::DomainParticipantQos& qos, const eprosima::fastrtps::rtps::LocatorList_t& peers,
+                        const std::string& source) {
+  auto& builtin = qos.wire_protocol().builtin;
+  // Participants only discover each other directly (SPDP relays no one): each must announce itself
+  // to every participant id a host may run, or two beyond the range never meet (Fast DDS's default: 4).
+  bool udp = false;
+  for (const auto& transport : qos.transport().user_transports)
+    if (auto* descriptor = dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(transport.get())) {
+      descriptor->maxInitialPeersRange = std::max(descriptor->maxInitialPeersRange, kParticipantsPerHost);
+      udp = true;
+    }
+  if (!udp || qos.transport().use_builtin_transports)
+    throw std::runtime_error(fmt::format("{}: the QoS profile must give its own UDPv4 transport and no built-in ones "
+                                         "(deploy/qos.xml and deploy/qos_multihost.xml do)",
+                                         source));
+  builtin.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE;
+  builtin.initialPeersList = peers;
+  // One unicast listening locator (any interface, this participant's well-known port) and no
+  // multicast one: without it Fast DDS would listen on, and announce, the default multicast group.
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.push_back(eprosima::fastrtps::rtps::Locator_t());
+}
+}  // namespace
+
+SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees_everything, bool secure) {
   const char* server_list = std::getenv("ROS_DISCOVERY_SERVER");
   const char* peer_list = std::getenv(kDiscoveryPeersVariable);
   const bool servers_set = server_list != nullptr && *server_list != '\0';
@@ -124,39 +153,29 @@ SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees
     builtin.discovery_config.m_DiscoveryServers = servers;
     return SplitDiscovery::server;
   }
-  if (!peers_set) return SplitDiscovery::none;
   eprosima::fastrtps::rtps::LocatorList_t peers;
+  auto add_peer = [&](const std::string& address) {
+    eprosima::fastrtps::rtps::Locator_t peer;  // UDPv4
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, address);
+    peers.push_back(peer);
+  };
+  if (!peers_set) {
+    if (!secure) return SplitDiscovery::none;
+    add_peer("127.0.0.1");
+    use_peer_discovery(qos, peers, "a secure participant's discovery on this machine");
+    return SplitDiscovery::secure_loopback;
+  }
   std::string_view rest = peer_list;
   while (true) {
     const std::size_t end = rest.find(';');
     const std::string address(rest.substr(0, end));
     if (!is_ipv4_address(address))
       throw std::runtime_error(fmt::format("{}: expected IPv4 addresses separated by ';', got '{}'", kDiscoveryPeersVariable, peer_list));
-    eprosima::fastrtps::rtps::Locator_t peer;  // UDPv4, port 0: the well-known ports of the domain's participants
-    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, address);
-    peers.push_back(peer);
+    add_peer(address);
     if (end == std::string_view::npos) break;
     rest.remove_prefix(end + 1);
   }
-  // Participants only discover each other directly (SPDP relays no one): each must announce itself
-  // to every participant id a host may run, or two beyond the range never meet (Fast DDS's default: 4).
-  bool udp = false;
-  for (const auto& transport : qos.transport().user_transports)
-    if (auto* descriptor = dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(transport.get())) {
-      descriptor->maxInitialPeersRange = std::max(descriptor->maxInitialPeersRange, kParticipantsPerHost);
-      udp = true;
-    }
-  if (!udp || qos.transport().use_builtin_transports)
-    throw std::runtime_error(fmt::format("{}: the QoS profile must give its own UDPv4 transport and no built-in ones "
-                                         "(deploy/qos_multihost.xml does)",
-                                         kDiscoveryPeersVariable));
-  builtin.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE;
-  builtin.initialPeersList = peers;
-  // One unicast listening locator (any interface, this participant's well-known port) and no
-  // multicast one: without it Fast DDS would listen on, and announce, the default multicast group.
-  builtin.metatrafficMulticastLocatorList.clear();
-  builtin.metatrafficUnicastLocatorList.clear();
-  builtin.metatrafficUnicastLocatorList.push_back(eprosima::fastrtps::rtps::Locator_t());
+  use_peer_discovery(qos, peers, kDiscoveryPeersVariable);
   return SplitDiscovery::peers;
 }
 
@@ -256,13 +275,18 @@ void register_idl_types() {
 }
 
 // Names and graphs of the discovered participants, by GUID prefix.
+// At debug level it traces each step of discovery (and of authentication), so that a pair that
+// never matches shows where it stopped.
 class Participant::Discovery : public fdds::DomainParticipantListener {
  public:
-  explicit Discovery(std::string graph) : graph_(std::move(graph)) {}
+  Discovery(std::string name, std::string graph) : name_(std::move(name)), graph_(std::move(graph)) {}
   void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     std::lock_guard<std::mutex> lock(mutex_);
     const auto& prefix = info.info.m_guid.guidPrefix;
+    if (info.status != Status::CHANGED_QOS_PARTICIPANT)
+      spdlog::debug("{}: participant {} ({}) {}", name_, info.info.m_participantName.to_string(), guid_text(prefix),
+                    participant_status_name(info.status));
     if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
       Peer peer{info.info.m_participantName.to_string(), ""};
       for (auto it = info.info.m_properties.begin(); it != info.info.m_properties.end(); ++it)
@@ -285,11 +309,47 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
     const auto it = peers_.find(prefix);
     return it == peers_.end() ? std::string() : it->second.name;
   }
+  void onParticipantAuthentication(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
+    spdlog::debug("{}: participant {} {}", name_, guid_text(info.guid.guidPrefix),
+                  info.status == Status::AUTHORIZED_PARTICIPANT ? "authenticated" : "refused authentication");
+  }
+  void on_publisher_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status == Status::DISCOVERED_WRITER || info.status == Status::REMOVED_WRITER)
+      trace_endpoint("writer", info.info.guid(), info.info.topicName().to_string(), info.status == Status::DISCOVERED_WRITER);
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status == Status::DISCOVERED_READER || info.status == Status::REMOVED_READER)
+      trace_endpoint("reader", info.info.guid(), info.info.topicName().to_string(), info.status == Status::DISCOVERED_READER);
+  }
 
  private:
   struct Peer {
     std::string name, graph;
   };
+  static std::string guid_text(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+    std::ostringstream text;
+    text << prefix;
+    return text.str();
+  }
+  static const char* participant_status_name(eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS status) {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    switch (status) {
+      case Status::DISCOVERED_PARTICIPANT: return "discovered";
+      case Status::REMOVED_PARTICIPANT: return "removed";
+      case Status::DROPPED_PARTICIPANT: return "dropped (lease expired)";
+      default: return "changed";
+    }
+  }
+  void trace_endpoint(const char* kind, const eprosima::fastrtps::rtps::GUID_t& guid, const std::string& topic, bool discovered) {
+    if (!spdlog::should_log(spdlog::level::debug)) return;
+    std::string owner = name_of(guid.guidPrefix);
+    if (owner.empty()) owner = guid_text(guid.guidPrefix);
+    spdlog::debug("{}: {}'s {} of {} {}", name_, owner, kind, topic, discovered ? "discovered" : "removed");
+  }
+  const std::string name_;
   const std::string graph_;
   mutable std::mutex mutex_;
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, Peer> peers_;
@@ -313,7 +373,7 @@ std::vector<std::string> Participant::participant_names_of(const std::vector<fdd
 }
 
 Participant::Participant(const std::string& name, const DdsOptions& options)
-    : name_(name), discovery_(std::make_unique<Discovery>(options.graph)) {
+    : name_(name), discovery_(std::make_unique<Discovery>(name, options.graph)) {
   std::lock_guard<std::recursive_mutex> setup(setup_mutex());
   load_profiles(options.qos_file);
   auto* factory = DomainParticipantFactory::get_instance();
@@ -323,7 +383,7 @@ Participant::Participant(const std::string& name, const DdsOptions& options)
   validate_graph_id(options.graph, "graph");
   qos.name(name);
   qos.properties().properties().emplace_back(kGraphProperty, options.graph, true);
-  discovery_server_ = use_discovery_from_env(qos) == SplitDiscovery::server;
+  discovery_server_ = use_discovery_from_env(qos, false, !options.security_dir.empty()) == SplitDiscovery::server;
   if (!options.security_dir.empty()) {
     identity_ = options.identity.empty() ? name : options.identity;
     enable_security(qos, security_files(options.security_dir, identity_), identity_);

@@ -50,6 +50,9 @@ ChildProcess::ChildProcess(std::string name, const std::vector<std::string>& arg
     } else {
       redirect(stderr_file, STDERR_FILENO);
     }
+    // Nothing of the parent's but 0-2: its DDS sockets held open by a child would keep the
+    // parent's well-known ports taken after it exits.
+    close_range(3, ~0U, 0);
     execv(args[0], args.data());
     std::fprintf(stderr, "%s: exec %s failed: %s\n", name_.c_str(), args[0], std::strerror(errno));
     _exit(127);

@@ -118,10 +118,9 @@ done
 
 # Command and state move the robot: signed or encrypted (--protection); every topic's readers and
 # writers need a grant; no unauthenticated participant joins. Endpoint discovery and liveliness go
-# over the plain built-in endpoints (enable_*_protection false): over Fast DDS 2.9.1's secure ones,
-# a pair of endpoints never matched in about one secure start in four to ten (measured); without
-# them 69 of 72 started (README "DDS Security"). The domain's discovery/liveliness kinds apply to
-# those secure endpoints only.
+# over the secure built-in endpoints (enable_*_protection), signed (the domain's *_protection_kind).
+# They need each secure participant to take its discovery on one thread (trep::dds::use_discovery_from_env):
+# Fast DDS 2.9.1's handshakes race otherwise, and a pair never matched in about one start in five.
 # The protection is the submessage's (metadata_protection_kind), which covers the serialized data
 # inside it: payload protection (data_protection_kind) in Fast DDS 2.9.1 here leaves every reader
 # without the writer's key material ("Error decoding encoded payload"), and no sample arrives.
@@ -129,8 +128,8 @@ topic_rule() {  # expression, submessage protection
   cat <<XML
         <topic_rule>
           <topic_expression>$1</topic_expression>
-          <enable_discovery_protection>false</enable_discovery_protection>
-          <enable_liveliness_protection>false</enable_liveliness_protection>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>$2</metadata_protection_kind>

@@ -4,3 +4,5 @@ trep_add_test(test_duration_histogram SOURCES test_duration_histogram.cpp LIBS t
 trep_add_test(test_topics SOURCES test_topics.cpp LIBS trep_dds trep_inspect)
 trep_add_test(test_idl_types SOURCES test_idl_types.cpp LIBS trep_inspect trep_idl_text)
 trep_add_test(test_shm_files SOURCES test_shm_files.cpp LIBS trep_config)
+trep_add_test(test_process SOURCES test_process.cpp LIBS trep_config)
+trep_add_test(test_discovery SOURCES test_discovery.cpp LIBS trep_dds)

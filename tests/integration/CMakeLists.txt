@@ -1,4 +1,4 @@
-add_library(trep_test_support STATIC ../support/programs.cpp ../support/machine_floor.cpp)
+add_library(trep_test_support STATIC ../support/programs.cpp ../support/machine_floor.cpp ../support/capture.cpp)
 target_link_libraries(trep_test_support PUBLIC trep_config)
 target_compile_definitions(trep_test_support PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
@@ -77,17 +77,12 @@ add_dependencies(test_lifecycle ${graph_programs} trep-topic)
 # trep-log play against a real reader.
 trep_add_test(test_play SOURCES test_play.cpp LIBS trep_test_support trep_dds trep_experiment LABEL integration)
 add_dependencies(test_play ${graph_programs} trep-log)
-# DDS Security: the secure graph, and who it refuses (domains 180-184). Runs alone.
+# DDS Security: the secure graph, and who it refuses (domains 180-185). Runs alone.
 add_executable(test_security test_security.cpp)
 target_link_libraries(test_security PRIVATE trep_test_support trep_dds GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_security PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_security ${graph_programs} trep-topic)
-gtest_discover_tests(test_security TEST_FILTER "Security.AnIdentity*:Security.AnExpired*" TEST_LIST security_tests
-                     PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The three of them that start a whole secure graph: label secure_graph, which the test command leaves out
-# (README "DDS Security": in about one secure start in twenty, two participants never match).
-gtest_discover_tests(test_security TEST_FILTER "Security.TheSecure*:Security.AnUnauthenticated*:Security.AForged*"
-                     TEST_LIST secure_graph_tests PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(test_security PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # The graph split across two network namespaces (domains 186-189, 222-228). Runs alone: it times leases.
 # A link delay in user space (the kernel has no sch_netem), between the split graph's two hosts.
 add_executable(trep_delay_link ../support/delay_link.cpp)
@@ -96,11 +91,7 @@ add_executable(test_multihost test_multihost.cpp)
 target_link_libraries(test_multihost PRIVATE trep_test_support GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_multihost PRIVATE TREP_SOURCE_DIR="${TREP_SOURCE_DIR}" TREP_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_multihost ${graph_programs} trep_delay_link trep-topic)
-gtest_discover_tests(test_multihost TEST_FILTER "-MultiHost.ASecure*" TEST_LIST multihost_tests
-                     PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-# The secure split starts a whole secure graph: label secure_graph, as above.
-gtest_discover_tests(test_multihost TEST_FILTER "MultiHost.ASecure*" TEST_LIST secure_multihost_tests
-                     PROPERTIES LABELS secure_graph RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(test_multihost PROPERTIES LABELS integration RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
 # A sweep's variants side by side through the launcher (domains 170-173).
 trep_add_test(test_sweep SOURCES test_sweep.cpp LIBS trep_test_support nlohmann_json::nlohmann_json LABEL integration)
 add_dependencies(test_sweep ${graph_programs})

@@ -6,8 +6,11 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <set>
+#include <sstream>
 #include <thread>
 
+#include "../support/capture.hpp"
 #include "../support/programs.hpp"
 #include "trep/components/dds.hpp"
 #include "trep/components/topics.hpp"
@@ -22,6 +25,7 @@ constexpr int kDomainUnauthenticated = 181;
 constexpr int kDomainNoGrant = 182;
 constexpr int kDomainForged = 183;
 constexpr int kDomainCertificates = 184;
+constexpr int kDomainWire = 185;
 
 // The security material of one test, made by the repo's script.
 struct SecurityDir {
@@ -80,6 +84,37 @@ TEST(Security, TheSecureScenarioEqualsThePlainOneBitForBit) {
   EXPECT_EQ(secure.result.err.find("SECURITY"), std::string::npos) << "Fast DDS reported a security error:\n" << secure.result.err;
   EXPECT_TRUE(processes_on_domain(kDomainBitForBit).empty());
   EXPECT_TRUE(trep::shm_port_files(kDomainBitForBit).empty());
+}
+
+// Endpoint discovery is protected: every endpoint announcement of the secure graph goes out over the
+// secure built-in publications and subscriptions writers (signed, 0xff0003c2 and 0xff0004c2), none
+// over the plain ones (0x000003c2, 0x000004c2) that a graph without security announces on.
+TEST(Security, EveryEndpointOfTheSecureGraphIsAnnouncedSigned) {
+  SecurityDir security;
+  TempDir dir;
+  LoopbackCapture capturing(dir, kDomainWire);
+  const ScenarioRun secure = run_scenario(kDomainWire, secure_flags(security));  // deploy/qos.xml: discovery over UDP
+  const std::string capture = capturing.stop();
+  ASSERT_EQ(secure.result.status, 0) << secure.result.err;
+  int plain_announcements = 0, secure_announcements = 0;
+  std::set<std::string> announced;
+  for (const std::string& line : tshark_fields(capture, "rtps.param.topicName", {"rtps.sm.wrEntityId", "rtps.param.topicName"})) {
+    std::istringstream columns(line);
+    std::string writers, topics;
+    std::getline(columns, writers, '\t');
+    std::getline(columns, topics, '\t');
+    std::istringstream writer_list(writers), topic_list(topics);
+    for (std::string writer; std::getline(writer_list, writer, ',');) {
+      if (writer == "0x000003c2" || writer == "0x000004c2") ++plain_announcements;
+      if (writer == "0xff0003c2" || writer == "0xff0004c2") ++secure_announcements;
+    }
+    for (std::string topic; std::getline(topic_list, topic, ',');) announced.insert(topic);
+  }
+  EXPECT_EQ(plain_announcements, 0);
+  EXPECT_GT(secure_announcements, 0);
+  for (const trep::topics::Topic* topic : trep::topics::all()) EXPECT_EQ(announced.count(topic->name), 1u) << topic->name;
+  // Signed: the secure submessages' prefixes (SEC_PREFIX) are on the wire.
+  EXPECT_FALSE(tshark_fields(capture, "rtps.sm.id == 0x31", {"frame.number"}).empty());
 }
 
 // A participant without DDS Security, in the graph's own partition, on the graph's domain: it

@@ -97,7 +97,7 @@ Observer::Observer(int domain, const std::string& qos_file, const std::vector<st
   if (factory->get_participant_qos_from_profile("trep_participant", qos) != ReturnCode_t::RETCODE_OK)
     throw std::invalid_argument(fmt::format("{}: no participant profile 'trep_participant'", qos_file));
   qos.name("trep_topic");
-  discovery_server_ = dds::use_discovery_from_env(qos, true) == dds::SplitDiscovery::server;
+  discovery_server_ = dds::use_discovery_from_env(qos, true, !security_dir.empty()) == dds::SplitDiscovery::server;
   if (!security_dir.empty()) dds::enable_security(qos, dds::security_files(security_dir, identity), identity);
   participant_ = factory->create_participant(domain, qos, this, fdds::StatusMask::none());
   if (participant_ == nullptr) {

@@ -65,18 +65,25 @@ std::string graph_partition(const std::string& graph);
 inline constexpr const char* kGraphProperty = "trep.graph";
 // The controller's participant name: the plant obeys command writers of this participant only.
 inline constexpr const char* kControllerParticipant = "trep_controller";
-// A split graph's discovery, from what its launcher sets (throws on a bad value, or both set):
+// A participant's discovery, from what its launcher sets (throws on a bad value, or both set):
 // - ROS_DISCOVERY_SERVER (ip:port[;ip:port...]): the participant is a client of those Discovery
 //   Servers instead of multicasting. A client hears only of the endpoints it matches;
 //   `sees_everything` (a tool that lists the graph) makes it a super client, which hears of all.
 // - TREP_DISCOVERY_PEERS (ip[;ip...], every host's address): SIMPLE discovery, announced by
 //   unicast to those addresses' well-known ports; nothing multicast, nothing listened for on it.
-enum class SplitDiscovery { none, server, peers };
+// - neither, and `secure`: as TREP_DISCOVERY_PEERS=127.0.0.1 (secure_loopback). Fast DDS 2.9.1's
+//   SecurityManager matches a new peer's built-in handshake endpoints through shared temporaries
+//   without a lock (eProsima/Fast-DDS#3362 fixed it after 2.9.1): two discovery threads, the
+//   multicast and the unicast one, authenticating two peers at once corrupt each other's, and that
+//   pair's handshake never completes. One unicast discovery locator means one discovery thread.
+// - neither: the profile's discovery (multicast on the machine).
+enum class SplitDiscovery { none, server, peers, secure_loopback };
 inline constexpr const char* kDiscoveryPeersVariable = "TREP_DISCOVERY_PEERS";
-// With TREP_DISCOVERY_PEERS: the participant ids 0..N-1 of each address that a participant
-// announces itself to (a host runs up to 7: its processes, the launcher, trep-topic).
+// With peers: the participant ids 0..N-1 of each address that a participant announces itself to
+// (a host runs up to 10: its processes, the logger's two, the launcher, trep-topic).
 inline constexpr std::uint32_t kParticipantsPerHost = 16;
-SplitDiscovery use_discovery_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false);
+SplitDiscovery use_discovery_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false,
+                                      bool secure = false);
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
 

@@ -15,7 +15,8 @@ class ChildProcess {
  public:
   using Env = std::vector<std::pair<std::string, std::string>>;
 
-  // Starts argv[0] (a path) with the parent's environment plus `env`; throws std::runtime_error.
+  // Starts argv[0] (a path) with the parent's environment plus `env` and no descriptor of the
+  // parent's but stdin, stdout and stderr; throws std::runtime_error.
   // Empty output files: the parent's stdout/stderr; the same file for both holds them interleaved.
   ChildProcess(std::string name, const std::vector<std::string>& argv, const Env& env = {},
                const std::string& stdout_file = "", const std::string& stderr_file = "");
