@@ -179,6 +179,13 @@ SplitDiscovery use_discovery_from_env(fdds::DomainParticipantQos& qos, bool sees
   return SplitDiscovery::peers;
 }
 
+SplitDiscovery use_discovery_and_security(fdds::DomainParticipantQos& qos, bool sees_everything,
+                                          const std::string& security_dir, const std::string& identity) {
+  const SplitDiscovery discovery = use_discovery_from_env(qos, sees_everything, !security_dir.empty());
+  if (!security_dir.empty()) enable_security(qos, security_files(security_dir, identity), identity);
+  return discovery;
+}
+
 std::string default_qos_file() {
   const char* text = std::getenv("TREP_QOS_FILE");
   if (text != nullptr && *text != '\0') return text;
@@ -383,11 +390,8 @@ Participant::Participant(const std::string& name, const DdsOptions& options)
   validate_graph_id(options.graph, "graph");
   qos.name(name);
   qos.properties().properties().emplace_back(kGraphProperty, options.graph, true);
-  discovery_server_ = use_discovery_from_env(qos, false, !options.security_dir.empty()) == SplitDiscovery::server;
-  if (!options.security_dir.empty()) {
-    identity_ = options.identity.empty() ? name : options.identity;
-    enable_security(qos, security_files(options.security_dir, identity_), identity_);
-  }
+  if (!options.security_dir.empty()) identity_ = options.identity.empty() ? name : options.identity;
+  discovery_server_ = use_discovery_and_security(qos, false, options.security_dir, identity_) == SplitDiscovery::server;
   // No status but discovery goes to the listener: data callbacks stay with the readers.
   participant_ = factory->create_participant(options.domain_id, qos, discovery_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) {

@@ -18,6 +18,16 @@ namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::IPLocator;
 using trep::dds::SplitDiscovery;
 
+// What use_discovery_from_env throws for `qos` and the environment ("" if it accepts them).
+std::string discovery_error(fdds::DomainParticipantQos& qos, bool secure) {
+  try {
+    trep::dds::use_discovery_from_env(qos, false, secure);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
 class Discovery : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -64,29 +74,16 @@ TEST_F(Discovery, TheSplitGraphsPeersReplaceTheLoopbackOneOfASecureParticipant) 
 
 TEST_F(Discovery, ASecureParticipantWithoutItsOwnUdpTransportIsRefusedInOneLine) {
   fdds::DomainParticipantQos builtin_transports;  // Fast DDS's defaults: built-in transports
-  try {
-    trep::dds::use_discovery_from_env(builtin_transports, false, true);
-    FAIL() << "accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("a secure participant's discovery on this machine: the QoS profile must give its "
-                                         "own UDPv4 transport"),
-              std::string::npos)
-        << e.what();
-  }
+  const std::string error = discovery_error(builtin_transports, true);
+  EXPECT_NE(error.find("a secure participant's discovery on this machine: the QoS profile must give its own UDPv4 transport"),
+            std::string::npos)
+      << error;
 }
 
 TEST_F(Discovery, ABadPeerAddressIsRefusedWithTheVariable) {
   setenv(trep::dds::kDiscoveryPeersVariable, "10.0.0.1;robot", 1);
-  EXPECT_THROW(
-      {
-        try {
-          trep::dds::use_discovery_from_env(qos);
-        } catch (const std::runtime_error& e) {
-          EXPECT_NE(std::string(e.what()).find("TREP_DISCOVERY_PEERS: expected IPv4 addresses"), std::string::npos) << e.what();
-          throw;
-        }
-      },
-      std::runtime_error);
+  const std::string error = discovery_error(qos, false);
+  EXPECT_NE(error.find("TREP_DISCOVERY_PEERS: expected IPv4 addresses"), std::string::npos) << error;
 }
 
 }  // namespace

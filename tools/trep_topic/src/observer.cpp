@@ -9,7 +9,6 @@
 #include <stdexcept>
 
 #include "trep/components/dds.hpp"
-#include "trep/components/security.hpp"
 #include "trep/components/shutdown.hpp"
 #include "trep/inspect/decode.hpp"
 
@@ -97,8 +96,7 @@ Observer::Observer(int domain, const std::string& qos_file, const std::vector<st
   if (factory->get_participant_qos_from_profile("trep_participant", qos) != ReturnCode_t::RETCODE_OK)
     throw std::invalid_argument(fmt::format("{}: no participant profile 'trep_participant'", qos_file));
   qos.name("trep_topic");
-  discovery_server_ = dds::use_discovery_from_env(qos, true, !security_dir.empty()) == dds::SplitDiscovery::server;
-  if (!security_dir.empty()) dds::enable_security(qos, dds::security_files(security_dir, identity), identity);
+  discovery_server_ = dds::use_discovery_and_security(qos, true, security_dir, identity) == dds::SplitDiscovery::server;
   participant_ = factory->create_participant(domain, qos, this, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     fdds::Log::Flush();

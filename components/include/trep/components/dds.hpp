@@ -84,6 +84,10 @@ inline constexpr const char* kDiscoveryPeersVariable = "TREP_DISCOVERY_PEERS";
 inline constexpr std::uint32_t kParticipantsPerHost = 16;
 SplitDiscovery use_discovery_from_env(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything = false,
                                       bool secure = false);
+// use_discovery_from_env and, with a security folder, DDS Security as `identity` (enable_security):
+// set together, since a secure participant's discovery is not a plain one's.
+SplitDiscovery use_discovery_and_security(eprosima::fastdds::dds::DomainParticipantQos& qos, bool sees_everything,
+                                          const std::string& security_dir, const std::string& identity);
 // TREP_QOS_FILE if set, else the repo's deploy/qos.xml.
 std::string default_qos_file();
 
